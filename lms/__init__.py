@@ -1,0 +1,24 @@
+"""lms: lumped mass-spring models of vehicle front structures in frontal impact.
+
+Reproduces S. M. Ofochebe, C. G. Ozoegwu, S. O. Enibe, "Performance
+evaluation of vehicle front structure in crash energy management using lumped
+mass spring system", Adv. Model. Simul. Eng. Sci. 2:2 (2015),
+doi:10.1186/s40323-015-0020-1.
+
+>>> import lms
+>>> design = lms.load_dataset().design("normal")
+>>> result = lms.simulate(design, lms.Options(unloading="elastic"))
+>>> result.peak_body_decel_g  # doctest: +SKIP
+"""
+from .dataset import PAPER_DATASET, Dataset, DatasetError, load_dataset
+from .design import BARRIER, Design, Mass, Member
+from .options import BOTTOMING, UNLOADING, Options
+from .result import ZONE_NAMES, CrashResult
+from .simulate import simulate, simulate_batch
+from .tuning import Tuning, tune
+
+__all__ = [
+    "BARRIER", "BOTTOMING", "PAPER_DATASET", "UNLOADING", "ZONE_NAMES", "CrashResult", "Dataset",
+    "DatasetError", "Design", "Mass", "Member", "Options", "Tuning", "load_dataset", "simulate",
+    "simulate_batch", "tune",
+]

@@ -1,0 +1,91 @@
+"""Command line: ``lms run`` simulates one crash and prints its summary."""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from .dataset import PAPER_DATASET, DatasetError, load_dataset
+from .options import BOTTOMING, UNLOADING, Options
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2
+        self.exit(2, f"lms: error: {message}\n")
+
+
+def build_parser():
+    parser = _Parser(prog="lms", description="Lumped mass-spring frontal-crash models (Ofochebe et al. 2015).")
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    run = commands.add_parser("run", help="simulate one crash and print its summary")
+    defaults = Options()
+    run.add_argument("--dataset", default=str(PAPER_DATASET), help="dataset folder (default: the paper's)")
+    run.add_argument("--mode", required=True, help="structural mode of the dataset, e.g. normal or reversed")
+    run.add_argument("--unloading", choices=UNLOADING, default=defaults.unloading)
+    run.add_argument("--bottoming", choices=BOTTOMING, default=defaults.bottoming)
+    run.add_argument("--stiff-factor", type=float, default=defaults.stiff_factor, help="kappa of bottoming=stiff")
+    run.add_argument("--sign-velocity", type=float, default=defaults.sign_velocity_mps,
+                     help="regularization of unloading=paper-sign [m/s]")
+    run.add_argument("--gamma", type=float, default=None, help="tolerance factor (default: the dataset's)")
+    run.add_argument("--v0", type=float, default=None, help="impact speed [m/s] (default: the dataset's)")
+    run.add_argument("--t-end", type=float, default=defaults.t_end_s, help="crash duration [s]")
+    run.add_argument("--dt", type=float, default=defaults.dt_s, help="integration step [s]")
+    run.add_argument("--record-every", type=int, default=defaults.record_every,
+                     help="keep every n-th step in the history")
+    run.add_argument("--history", metavar="FILE.csv", help="write the time history as CSV")
+    run.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    return parser
+
+
+def main(argv=None):
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return _run(args)
+    except (DatasetError, ValueError, KeyError) as error:
+        text = error.args[0] if isinstance(error, KeyError) and error.args else str(error)
+        if isinstance(error, DatasetError):
+            print(f"lms: error: {text}", file=sys.stderr)
+        else:
+            print(f"lms: error: {' '.join(str(text).split())}", file=sys.stderr)
+        return 2
+
+
+def _run(args):
+    from .simulate import simulate
+
+    options = Options(
+        unloading=args.unloading, bottoming=args.bottoming, stiff_factor=args.stiff_factor,
+        sign_velocity_mps=args.sign_velocity, dt_s=args.dt, t_end_s=args.t_end,
+        record_every=args.record_every,
+    )
+    dataset = load_dataset(args.dataset)
+    design = dataset.design(args.mode, gamma=args.gamma, v0_mps=args.v0)
+    result = simulate(design, options)
+    if args.history:
+        _write_atomic(Path(args.history), lambda path: result.history.to_csv(path, index=False))
+    if args.json:
+        print(json.dumps(result.summary()))
+    else:
+        print(result.summary_table())
+    return 0
+
+
+def _write_atomic(path, write):
+    """Write via a temporary file in the same folder, so no partial file is left."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+if __name__ == "__main__":
+    sys.exit(main())

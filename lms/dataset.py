@@ -1,0 +1,334 @@
+"""Datasets: the paper's tables as CSV files, loaded and validated once.
+
+A dataset is a folder of CSV files (see ``data/README.md``)::
+
+    masses.csv            mass_id, name, mass_kg, at_barrier
+    members.csv           member_id, name, rear, front, clearance_m, two_way, front_structure
+    crush_properties.csv  mode, member_id, crush_length_m, p, q, s
+    energy_indices.csv    mode, member_id, lambda
+    impact.csv            v0_mps, gamma
+    criteria.csv          criterion, limit, unit
+
+Every cell is checked before anything is built. All bad values are reported
+together in one `DatasetError`, each naming the file, the row (counted from 1
+after the header), the column, the value and what was expected.
+"""
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import design as _design
+from .design import BARRIER, Design, Mass, Member
+
+DATA_DIR = Path(__file__).resolve().parent.parent / "data"
+PAPER_DATASET = DATA_DIR / "ofochebe2015"
+
+COLUMNS = {
+    "masses.csv": ("mass_id", "name", "mass_kg", "at_barrier"),
+    "members.csv": ("member_id", "name", "rear", "front", "clearance_m", "two_way", "front_structure"),
+    "crush_properties.csv": ("mode", "member_id", "crush_length_m", "p", "q", "s"),
+    "energy_indices.csv": ("mode", "member_id", "lambda"),
+    "impact.csv": ("v0_mps", "gamma"),
+    "criteria.csv": ("criterion", "limit", "unit"),
+}
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One bad value: where it is, what it is, what was expected."""
+
+    file: str
+    row: int | None
+    column: str | None
+    value: str | None
+    expected: str
+
+    def __str__(self):
+        where = [self.file]
+        if self.row is not None:
+            where.append(f"row {self.row}")
+        if self.column is not None:
+            where.append(f"column {self.column}")
+        value = "" if self.value is None else f": value {self.value!r}"
+        return f"{', '.join(where)}{value}: expected {self.expected}"
+
+
+class DatasetError(ValueError):
+    """A dataset failed validation; `problems` lists every bad value."""
+
+    def __init__(self, folder, problems):
+        self.folder = str(folder)
+        self.problems = list(problems)
+        lines = [f"dataset {self.folder} is invalid ({len(self.problems)} problem(s)):"]
+        lines += [f"  - {p}" for p in self.problems]
+        super().__init__("\n".join(lines))
+
+
+@dataclass(frozen=True)
+class Dataset:
+    """A validated dataset: masses, members, and per-mode crush data.
+
+    Use `design` to get the `Design` of one structural mode.
+    """
+
+    folder: str
+    masses: tuple
+    members: tuple
+    crush: dict  # mode -> {member_id: (crush_length_m, p, q, s)}
+    energy_indices: dict  # mode -> {member_id: lambda}
+    v0_mps: float
+    gamma: float
+    criteria: dict  # criterion -> limit
+
+    @property
+    def modes(self):
+        """The structural modes the dataset defines, in file order."""
+        return tuple(self.crush)
+
+    def design(self, mode, *, gamma=None, v0_mps=None):
+        """The `Design` of one structural mode.
+
+        Parameters
+        ----------
+        mode : str
+            A mode of the dataset, e.g. ``"normal"`` or ``"reversed"``.
+        gamma : float, optional
+            Overrides the dataset's tolerance factor.
+        v0_mps : float, optional
+            Overrides the dataset's impact speed. [m/s]
+        """
+        if mode not in self.crush:
+            raise KeyError(f"unknown mode {mode!r}; known: {', '.join(self.modes)}")
+        members = []
+        for member in self.members:
+            length, p, q, s = self.crush[mode][member["member_id"]]
+            members.append(
+                Member(
+                    id=member["member_id"], name=member["name"], rear=member["rear"], front=member["front"],
+                    clearance_m=member["clearance_m"], two_way=member["two_way"],
+                    front_structure=member["front_structure"], crush_length_m=length, p=p, q=q, s=s,
+                    energy_index=self.energy_indices[mode][member["member_id"]],
+                )
+            )
+        masses = [Mass(m["mass_id"], m["name"], m["mass_kg"], m["at_barrier"]) for m in self.masses]
+        return Design(
+            masses=tuple(masses), members=tuple(members),
+            v0_mps=self.v0_mps if v0_mps is None else v0_mps,
+            gamma=self.gamma if gamma is None else gamma, mode=mode,
+            criteria=tuple(self.criteria.items()),
+        )
+
+
+def load_dataset(folder=PAPER_DATASET):
+    """Load and validate a dataset folder.
+
+    Parameters
+    ----------
+    folder : str or Path
+        Folder holding the CSV files; defaults to the paper's dataset.
+
+    Raises
+    ------
+    DatasetError
+        Listing every bad value, with file, row, column, value and expectation.
+    """
+    folder = Path(folder)
+    problems = []
+    if not folder.is_dir():
+        raise DatasetError(folder, [Problem(str(folder), None, None, None, "a folder of CSV files")])
+    tables = {}
+    for name, columns in COLUMNS.items():
+        tables[name] = _read_table(folder / name, columns, problems)
+    if problems:  # missing files or columns: nothing further can be read reliably
+        raise DatasetError(folder, problems)
+
+    parser = _CellParser(folder, problems)
+    masses = [
+        {
+            "mass_id": parser.text("masses.csv", r, "mass_id", row, _design.identifier),
+            "name": row["name"],
+            "mass_kg": parser.number("masses.csv", r, "mass_kg", row, _design.positive, "[kg]"),
+            "at_barrier": parser.flag("masses.csv", r, "at_barrier", row),
+        }
+        for r, row in enumerate(tables["masses.csv"], start=1)
+    ]
+    parser.unique("masses.csv", "mass_id", [m["mass_id"] for m in masses])
+    mass_ids = [m["mass_id"] for m in masses]
+    if masses and masses[0]["at_barrier"] is True:
+        parser.add("masses.csv", 1, "at_barrier", tables["masses.csv"][0]["at_barrier"],
+                   "false: the first mass is the body, whose deceleration is reported")
+
+    members = []
+    for r, row in enumerate(tables["members.csv"], start=1):
+        member = {
+            "member_id": parser.text("members.csv", r, "member_id", row, _design.identifier),
+            "name": row["name"],
+            "rear": parser.choice("members.csv", r, "rear", row, mass_ids),
+            "front": parser.choice("members.csv", r, "front", row, mass_ids + [BARRIER]),
+            "clearance_m": parser.number("members.csv", r, "clearance_m", row, _design.non_negative, "[m]", blank=0.0),
+            "two_way": parser.flag("members.csv", r, "two_way", row),
+            "front_structure": parser.flag("members.csv", r, "front_structure", row),
+        }
+        if member["rear"] is not None and member["rear"] == member["front"]:
+            parser.add("members.csv", r, "front", row["front"], f"a mass other than the rear mass {row['rear']!r}")
+        members.append(member)
+    member_ids = [m["member_id"] for m in members]
+    parser.unique("members.csv", "member_id", member_ids)
+
+    crush = {}
+    present = {"crush_properties.csv": set(), "energy_indices.csv": set()}  # (mode, member) rows, good or bad
+    for r, row in enumerate(tables["crush_properties.csv"], start=1):
+        mode = parser.text("crush_properties.csv", r, "mode", row, _design.identifier)
+        member_id = parser.choice("crush_properties.csv", r, "member_id", row, member_ids)
+        length = parser.number("crush_properties.csv", r, "crush_length_m", row, _design.positive, "[m]")
+        p = parser.number("crush_properties.csv", r, "p", row, _design.unit_interval_open_left)
+        q = parser.number("crush_properties.csv", r, "q", row, _design.unit_interval_open_left, blank=p)
+        s = parser.number("crush_properties.csv", r, "s", row, _design.positive, blank=1.0)
+        present["crush_properties.csv"].add((row["mode"], row["member_id"]))
+        crush.setdefault(row["mode"], {})
+        if None in (length, p, q, s, mode, member_id):
+            continue
+        for column, expected in _design.crush_law_problems(length, p, q, s):
+            parser.add("crush_properties.csv", r, column, row[column], expected)
+        if member_id in crush.setdefault(mode, {}):
+            parser.add("crush_properties.csv", r, "member_id", member_id, f"one row per member in mode {mode!r}")
+        crush[mode][member_id] = (length, p, q, s)
+
+    indices = {}
+    for r, row in enumerate(tables["energy_indices.csv"], start=1):
+        mode = parser.text("energy_indices.csv", r, "mode", row, _design.identifier)
+        member_id = parser.choice("energy_indices.csv", r, "member_id", row, member_ids)
+        value = parser.number("energy_indices.csv", r, "lambda", row, _design.unit_interval)
+        present["energy_indices.csv"].add((row["mode"], row["member_id"]))
+        indices.setdefault(row["mode"], {})
+        if None in (mode, member_id, value):
+            continue
+        if member_id in indices.setdefault(mode, {}):
+            parser.add("energy_indices.csv", r, "member_id", member_id, f"one row per member in mode {mode!r}")
+        indices[mode][member_id] = value
+
+    for mode in crush:
+        if mode not in indices:
+            problems.append(Problem(_name(folder, "energy_indices.csv"), None, "mode", mode,
+                                    f"energy indices for mode {mode!r}, which crush_properties.csv defines"))
+    for mode in indices:
+        if mode not in crush:
+            problems.append(Problem(_name(folder, "crush_properties.csv"), None, "mode", mode,
+                                    f"crush properties for mode {mode!r}, which energy_indices.csv defines"))
+    for table_name, table in (("crush_properties.csv", crush), ("energy_indices.csv", indices)):
+        for mode in table:
+            for member_id in member_ids:
+                if member_id is not None and (mode, member_id) not in present[table_name]:
+                    problems.append(Problem(_name(folder, table_name), None, "member_id", member_id,
+                                            f"a row for member {member_id!r} in mode {mode!r}"))
+    if not crush and not problems:
+        problems.append(Problem(_name(folder, "crush_properties.csv"), None, None, None, "at least one mode"))
+
+    impact = tables["impact.csv"]
+    if len(impact) != 1:
+        problems.append(Problem(_name(folder, "impact.csv"), None, None, f"{len(impact)} rows", "exactly one row"))
+        v0 = gamma = None
+    else:
+        v0 = parser.number("impact.csv", 1, "v0_mps", impact[0], _design.positive, "[m/s]")
+        gamma = parser.number("impact.csv", 1, "gamma", impact[0], _design.positive)
+
+    criteria = {}
+    for r, row in enumerate(tables["criteria.csv"], start=1):
+        name = parser.choice("criteria.csv", r, "criterion", row, list(_design.CRITERIA))
+        value = parser.number("criteria.csv", r, "limit", row, _any_finite)
+        if name is not None and name in criteria:
+            parser.add("criteria.csv", r, "criterion", name, "each criterion once")
+        criteria[name] = value
+
+    if problems:
+        raise DatasetError(folder, problems)
+    return Dataset(str(folder), tuple(masses), tuple(members), crush, indices, v0, gamma, criteria)
+
+
+def _any_finite(value):
+    return None if _design._finite(value) else "a finite number"
+
+
+def _name(folder, file):
+    return str(Path(folder) / file)
+
+
+def _read_table(path, columns, problems):
+    if not path.is_file():
+        problems.append(Problem(str(path), None, None, None, "this file to exist"))
+        return []
+    with open(path, newline="", encoding="utf-8") as handle:
+        reader = csv.DictReader(handle)
+        header = reader.fieldnames or []
+        missing = [c for c in columns if c not in header]
+        for column in missing:
+            problems.append(Problem(str(path), None, column, None, f"a column {column!r} (header has: {', '.join(header)})"))
+        rows = []
+        for r, row in enumerate(reader, start=1):
+            if None in row:  # more cells than header columns
+                problems.append(Problem(str(path), r, None, ",".join(row[None]), f"{len(header)} cells per row"))
+            rows.append({k: ("" if v is None else v.strip()) for k, v in row.items() if k is not None})
+        return rows
+
+
+class _CellParser:
+    """Parses cells, appending a `Problem` for each bad one (returns None then)."""
+
+    def __init__(self, folder, problems):
+        self.folder = Path(folder)
+        self.problems = problems
+
+    def add(self, file, row, column, value, expected):
+        self.problems.append(Problem(_name(self.folder, file), row, column, value, expected))
+
+    def number(self, file, row, column, cells, rule, unit="", blank=None):
+        text = cells.get(column, "")
+        if text == "" and blank is not None:
+            return blank
+        suffix = f" {unit}" if unit else ""
+        try:
+            value = float(text)
+        except ValueError:
+            self.add(file, row, column, text, f"{rule(float('nan'))}{suffix}")
+            return None
+        if math.isnan(value) or rule(value) is not None:
+            self.add(file, row, column, text, f"{rule(float('nan'))}{suffix}")
+            return None
+        return value
+
+    def flag(self, file, row, column, cells):
+        text = cells.get(column, "").lower()
+        if text in ("true", "1", "yes"):
+            return True
+        if text in ("false", "0", "no", ""):
+            return False
+        self.add(file, row, column, cells.get(column), "true or false")
+        return None
+
+    def text(self, file, row, column, cells, rule):
+        text = cells.get(column, "")
+        expected = rule(text)
+        if expected is not None:
+            self.add(file, row, column, text, expected)
+            return None
+        return text
+
+    def choice(self, file, row, column, cells, allowed):
+        text = cells.get(column, "")
+        valid = [a for a in allowed if a is not None]
+        if text not in valid:
+            self.add(file, row, column, text, f"one of {', '.join(valid)}")
+            return None
+        return text
+
+    def unique(self, file, column, values):
+        seen = set()
+        for r, value in enumerate(values, start=1):
+            if value is None:
+                continue
+            if value in seen:
+                self.add(file, r, column, value, "a unique id")
+            seen.add(value)

@@ -1,0 +1,83 @@
+"""Interpretation and integration options, validated once.
+
+The paper leaves open how a member unloads after yield and what a fully
+compressed member does; each reading is a named option (see the README,
+"Options", for the exact force laws).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+UNLOADING = ("elastic", "rigid", "paper-sign")
+BOTTOMING = ("elastic", "stiff", "hold", "idle")
+
+
+@dataclass(frozen=True)
+class Options:
+    """How the member laws are read and how the crash is integrated.
+
+    Parameters
+    ----------
+    unloading : {"elastic", "rigid", "paper-sign"}
+        Law of a one-way member below its largest deformation after it has
+        passed the peak deformation delta_p.
+        ``elastic``: F = max(0, F_env(dmax) - k_u (dmax - d)), with k_u = k,
+        or the bottoming stiffness once dmax > L.
+        ``rigid``: F = 0 below dmax, back on the envelope at dmax.
+        ``paper-sign``: F = sat(d_rate / sign_velocity_mps) F_env(d) for
+        d > delta_p, with sat(u) = max(-1, min(1, u)) (eqs. A1/A3 with
+        a linear regularization of sign()); memoryless.
+        Below delta_p, before any yield, every option is elastic, F = k d.
+    bottoming : {"elastic", "stiff", "hold", "idle"}
+        Envelope beyond the crushable length L: ``elastic`` F_s + k (d - L);
+        ``stiff`` F_s + stiff_factor k (d - L); ``hold`` F_s; ``idle`` 0.
+    stiff_factor : float
+        kappa of the ``stiff`` bottoming law, >= 1.
+    sign_velocity_mps : float
+        Deformation rate at which the ``paper-sign`` law reaches its full
+        force. [m/s]
+    dt_s : float
+        Integration step. [s]
+    t_end_s : float
+        Duration of the simulated crash. [s]
+    record_every : int
+        Keep every n-th step in the history (the summary always looks at
+        every step). 1 keeps them all.
+    """
+
+    unloading: str = "elastic"
+    bottoming: str = "elastic"
+    stiff_factor: float = 10.0
+    sign_velocity_mps: float = 0.05
+    dt_s: float = 1e-5
+    t_end_s: float = 0.15
+    record_every: int = 10
+
+    def __post_init__(self):
+        if self.unloading not in UNLOADING:
+            raise ValueError(f"unloading = {self.unloading!r}, expected one of {', '.join(UNLOADING)}")
+        if self.bottoming not in BOTTOMING:
+            raise ValueError(f"bottoming = {self.bottoming!r}, expected one of {', '.join(BOTTOMING)}")
+        _check(self, "stiff_factor", self.stiff_factor >= 1, "a finite number >= 1")
+        _check(self, "sign_velocity_mps", self.sign_velocity_mps > 0, "a finite number > 0 [m/s]")
+        _check(self, "dt_s", self.dt_s > 0, "a finite number > 0 [s]")
+        _check(self, "t_end_s", self.t_end_s > 0, "a finite number > 0 [s]")
+        if isinstance(self.record_every, bool) or not isinstance(self.record_every, int) or self.record_every < 1:
+            raise ValueError(f"record_every = {self.record_every!r}, expected an integer >= 1")
+        if self.t_end_s < self.dt_s:
+            raise ValueError(f"t_end_s = {self.t_end_s!r}, expected at least one step (dt_s = {self.dt_s!r})")
+
+    @property
+    def n_steps(self):
+        """Number of integration steps to reach `t_end_s`."""
+        return int(round(self.t_end_s / self.dt_s))
+
+    def to_dict(self):
+        return asdict(self)
+
+
+def _check(options, name, ok, expected):
+    value = getattr(options, name)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or not ok:
+        raise ValueError(f"{name} = {value!r}, expected {expected}")

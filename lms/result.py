@@ -1,0 +1,173 @@
+"""`CrashResult`: one simulated crash, its history and its summary."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+# Zone codes of the history's zone_<member> columns.
+ZONE_NAMES = {0: "Z0 open", 1: "Z1 elastic", 2: "Z2 peak-to-steady", 3: "Z3 steady", 4: "Z4 beyond L"}
+
+
+@dataclass(frozen=True)
+class CrashResult:
+    """One simulated crash.
+
+    Attributes
+    ----------
+    design : lms.Design
+    options : lms.Options
+    tuning : lms.Tuning
+    history : pandas.DataFrame
+        One row per integration step. Columns: ``t_s`` [s]; per mass
+        ``x_<mass>_m`` [m], ``v_<mass>_mps`` [m/s], ``a_<mass>_mps2``
+        [m/s^2]; per member ``deformation_<member>_m`` [m],
+        ``force_<member>_N`` [N], ``work_<member>_J`` [J], ``zone_<member>``
+        (see `ZONE_NAMES`); ``kinetic_energy_J``, ``contact_loss_J``,
+        ``total_energy_J`` (kinetic + work + contact) [J],
+        ``closure_error`` ((E0 - total) / E0) and ``barrier_force_N`` [N].
+    members : pandas.DataFrame
+        Per member, indexed by id: ``name``, ``lambda``, ``energy_fraction``
+        (work at the end over E0), ``difference`` (energy_fraction - lambda),
+        ``max_deformation_m``, ``crush_length_m``, ``consumed_ms`` (first
+        time the deformation reaches L, NaN if never), ``min_work_J``.
+    masses : pandas.DataFrame
+        Per mass: ``mass_kg``, ``rebound_mps`` (largest speed away from the
+        barrier, 0 if none), ``v_end_mps``.
+    peak_body_decel_g : float
+        Largest deceleration of the body. [g]
+    peak_time_s : float
+        When it occurs. [s]
+    body_stop_s : float or None
+        First time the body's velocity reaches zero. [s]
+    energy_closure_error : float
+        Largest |E0 - kinetic - work - contact loss| / E0 over the history.
+    kinetic_energy_fraction_end : float
+        Kinetic energy at the end over E0.
+    e0_j, contact_loss_j : float
+        Initial kinetic energy and the contact loss. [J]
+    """
+
+    design: object
+    options: object
+    tuning: object
+    history: pd.DataFrame
+    members: pd.DataFrame
+    masses: pd.DataFrame
+    peak_body_decel_g: float
+    peak_time_s: float
+    body_stop_s: float | None
+    energy_closure_error: float
+    kinetic_energy_fraction_end: float
+    e0_j: float
+    contact_loss_j: float
+
+    @property
+    def front_share(self):
+        """Share of E0 absorbed by the front-structure members (front frame + sheet metal)."""
+        front = [m.id for m in self.design.members if m.front_structure]
+        return float(self.members.loc[front, "energy_fraction"].sum())
+
+    @property
+    def checks(self):
+        """The design criteria, each as (limit, value, passed)."""
+        out = {}
+        for name, limit in self.design.criteria:
+            if name == "peak_body_decel_max_g":
+                out[name] = (limit, self.peak_body_decel_g, self.peak_body_decel_g <= limit)
+            elif name == "front_share_min":
+                out[name] = (limit, self.front_share, self.front_share >= limit)
+        return out
+
+    def summary(self):
+        """The headline numbers as a JSON-ready dict (the CLI's ``--json``)."""
+        members = {}
+        for member_id, row in self.members.iterrows():
+            members[member_id] = {
+                "lambda": float(row["lambda"]),
+                "energy_fraction": float(row["energy_fraction"]),
+                "max_deformation_m": float(row["max_deformation_m"]),
+                "consumed_ms": _ms(row["consumed_ms"] / 1000.0),
+            }
+        options = self.options.to_dict()
+        options.update(gamma=self.design.gamma, v0_mps=self.design.v0_mps)
+        return {
+            "mode": self.design.mode,
+            "options": options,
+            "peak_body_decel_g": float(self.peak_body_decel_g),
+            "peak_time_ms": float(self.peak_time_s * 1000.0),
+            "body_stop_ms": _ms(self.body_stop_s),
+            "energy_closure_error": float(self.energy_closure_error),
+            "kinetic_energy_fraction_end": float(self.kinetic_energy_fraction_end),
+            "front_share": self.front_share,
+            "e0_J": float(self.e0_j),
+            "contact_loss_J": float(self.contact_loss_j),
+            "rebound_mps": {k: float(v) for k, v in self.masses["rebound_mps"].items()},
+            "checks": {k: {"limit": lim, "value": float(val), "passed": bool(ok)} for k, (lim, val, ok) in self.checks.items()},
+            "members": members,
+        }
+
+    def summary_table(self):
+        """Readable text summary (the CLI's default output)."""
+        s = self.summary()
+        lines = [
+            f"lms crash: mode {s['mode']}, unloading {self.options.unloading}, bottoming {self.options.bottoming}, "
+            f"gamma {self.design.gamma:g}, V0 {self.design.v0_mps:g} m/s, {self.options.t_end_s * 1000:g} ms at dt {self.options.dt_s:g} s",
+            f"  peak body deceleration  {s['peak_body_decel_g']:8.2f} g at {s['peak_time_ms']:.2f} ms",
+            f"  body stops at           {_fmt_ms(s['body_stop_ms'])}",
+            f"  front-structure share   {100 * s['front_share']:8.2f} %",
+            f"  kinetic energy at end   {100 * s['kinetic_energy_fraction_end']:8.3f} % of E0 = {s['e0_J']:.0f} J",
+            f"  contact loss            {s['contact_loss_J']:8.0f} J",
+            f"  energy-closure error    {s['energy_closure_error']:8.1e} of E0",
+        ]
+        for name, check in s["checks"].items():
+            lines.append(f"  check {name:<22} limit {check['limit']:g}, value {check['value']:.4g}: "
+                         f"{'pass' if check['passed'] else 'FAIL'}")
+        lines.append("")
+        lines.append(f"  {'member':<20}{'lambda':>8}{'absorbed':>10}{'max crush':>11}{'L':>7}{'consumed':>11}")
+        for member_id, row in self.members.iterrows():
+            lines.append(
+                f"  {member_id:<20}{row['lambda']:8.3f}{row['energy_fraction']:10.4f}{row['max_deformation_m']:9.4f} m"
+                f"{row['crush_length_m']:7.2f}{_fmt_ms(_ms(row['consumed_ms'] / 1000.0)):>11}"
+            )
+        return "\n".join(lines)
+
+
+def _ms(seconds):
+    if seconds is None or (isinstance(seconds, float) and math.isnan(seconds)):
+        return None
+    return float(seconds) * 1000.0
+
+
+def _fmt_ms(ms):
+    return "never" if ms is None else f"{ms:.2f} ms"
+
+
+def history_frame(design, t, x, v, a, d, f, w, z, barrier, e0, contact):
+    """Assemble the labelled history DataFrame from the kernel's arrays.
+
+    x, v, a are per *free* mass; masses held at the barrier get zero columns.
+    """
+    free, _, _ = design.topology()
+    slot = {int(i): k for k, i in enumerate(free)}
+    names, blocks = ["t_s"], [t[:, None]]
+    zeros = np.zeros((t.size, 1))
+    for i, mass in enumerate(design.masses):
+        k = slot.get(i)
+        names += [f"x_{mass.id}_m", f"v_{mass.id}_mps", f"a_{mass.id}_mps2"]
+        blocks += [zeros] * 3 if k is None else [x[:, k:k + 1], v[:, k:k + 1], a[:, k:k + 1]]
+    for prefix, unit, values in (("deformation", "_m", d), ("force", "_N", f), ("work", "_J", w)):
+        names += [f"{prefix}_{m.id}{unit}" for m in design.members]
+        blocks.append(values)
+    masses_free = np.array([design.masses[i].mass_kg for i in free])
+    kinetic = 0.5 * (v**2 * masses_free).sum(axis=1)
+    total = kinetic + w.sum(axis=1) + contact
+    names += ["kinetic_energy_J", "contact_loss_J", "total_energy_J", "closure_error", "barrier_force_N"]
+    blocks += [kinetic[:, None], np.full((t.size, 1), contact), total[:, None], ((e0 - total) / e0)[:, None],
+               barrier[:, None]]
+    # one float block and one integer block: building 60 columns one by one costs more than the crash
+    numbers = pd.DataFrame(np.hstack(blocks), columns=names)
+    zones = pd.DataFrame(z, columns=[f"zone_{m.id}" for m in design.members])
+    return pd.concat([numbers, zones], axis=1)

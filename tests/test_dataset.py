@@ -1,0 +1,173 @@
+"""Loading and validating datasets: every bad value named, nothing computed."""
+import csv
+
+import pytest
+
+import lms
+
+
+def edit(folder, file, row, column, value):
+    """Set one cell (row counted from 1 after the header)."""
+    path = folder / file
+    with open(path, newline="") as handle:
+        rows = list(csv.DictReader(handle))
+        fieldnames = list(rows[0].keys())
+    rows[row - 1][column] = value
+    with open(path, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=fieldnames)
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def problems_of(folder):
+    with pytest.raises(lms.DatasetError) as info:
+        lms.load_dataset(folder)
+    return info.value, str(info.value)
+
+
+def test_paper_dataset_loads(dataset):
+    assert dataset.modes == ("normal", "reversed")
+    design = dataset.design("reversed")
+    assert design.member("front_frame").crush_length_m == 0.25
+    assert design.member("torque_box").energy_index == 0.43
+    assert design.total_mass_kg == 1000.0
+    assert design.initial_energy_j == 98000.0
+    assert design.contact_loss_j == 980.0
+    assert sum(m.energy_index for m in design.members) == pytest.approx(1.018)
+
+
+CASES = [
+    # file, row, column, value, expected text in the message
+    ("masses.csv", 3, "mass_kg", "-70", "a finite number > 0 [kg]"),
+    ("masses.csv", 2, "mass_kg", "0", "a finite number > 0 [kg]"),
+    ("masses.csv", 2, "mass_kg", "heavy", "a finite number > 0 [kg]"),
+    ("masses.csv", 2, "mass_kg", "nan", "a finite number > 0 [kg]"),
+    ("masses.csv", 2, "mass_id", "body", "a unique id"),
+    ("masses.csv", 4, "at_barrier", "maybe", "true or false"),
+    ("members.csv", 2, "front", "wheel", "one of body, engine, suspension, bumper, barrier"),
+    ("members.csv", 1, "rear", "chassis", "one of body, engine, suspension, bumper"),
+    ("members.csv", 3, "front", "body", "a mass other than the rear mass 'body'"),
+    ("members.csv", 2, "member_id", "torque_box", "a unique id"),
+    ("members.csv", 4, "clearance_m", "-0.01", "a finite number >= 0 [m]"),
+    ("crush_properties.csv", 2, "crush_length_m", "0", "a finite number > 0 [m]"),
+    ("crush_properties.csv", 2, "crush_length_m", "NaN", "a finite number > 0 [m]"),
+    ("crush_properties.csv", 1, "p", "1.5", "a number in (0, 1]"),
+    ("crush_properties.csv", 1, "p", "0", "a number in (0, 1]"),
+    ("crush_properties.csv", 1, "q", "1.2", "a number in (0, 1]"),
+    ("crush_properties.csv", 1, "q", "0.03", "q >= p = 0.06"),
+    ("crush_properties.csv", 1, "s", "0", "a finite number > 0"),
+    ("crush_properties.csv", 1, "s", "-2", "a finite number > 0"),
+    ("crush_properties.csv", 1, "member_id", "spoiler", "one of torque_box, front_frame"),
+    ("crush_properties.csv", 2, "member_id", "torque_box", "one row per member in mode 'normal'"),
+    ("energy_indices.csv", 1, "lambda", "1.5", "a number in [0, 1]"),
+    ("energy_indices.csv", 1, "lambda", "-0.1", "a number in [0, 1]"),
+    ("energy_indices.csv", 9, "member_id", "bonnet", "one of torque_box"),
+    ("impact.csv", 1, "v0_mps", "-14", "a finite number > 0 [m/s]"),
+    ("impact.csv", 1, "gamma", "inf", "a finite number > 0"),
+    ("criteria.csv", 1, "criterion", "max_intrusion", "one of peak_body_decel_max_g, front_share_min"),
+]
+
+
+@pytest.mark.parametrize("file,row,column,value,expected", CASES)
+def test_bad_value_is_named(dataset_copy, file, row, column, value, expected):
+    edit(dataset_copy, file, row, column, value)
+    error, message = problems_of(dataset_copy)
+    hits = [p for p in error.problems if p.file.endswith(file) and p.row == row and p.column == column]
+    assert hits, message
+    assert hits[0].value == value
+    assert expected in hits[0].expected, message
+    assert f"{file}, row {row}, column {column}: value {value!r}: expected" in message
+
+
+def test_missing_file(dataset_copy):
+    (dataset_copy / "energy_indices.csv").unlink()
+    error, message = problems_of(dataset_copy)
+    assert "energy_indices.csv: expected this file to exist" in message
+
+
+def test_missing_column(dataset_copy):
+    path = dataset_copy / "masses.csv"
+    text = path.read_text().replace("mass_kg", "weight")
+    path.write_text(text)
+    _, message = problems_of(dataset_copy)
+    assert "masses.csv, column mass_kg: expected a column 'mass_kg' (header has: mass_id, name, weight, at_barrier)" in message
+
+
+def test_mode_without_energy_indices(dataset_copy):
+    path = dataset_copy / "energy_indices.csv"
+    lines = [line for line in path.read_text().splitlines() if not line.startswith("reversed")]
+    path.write_text("\n".join(lines) + "\n")
+    _, message = problems_of(dataset_copy)
+    assert "energy_indices.csv, column mode: value 'reversed': expected energy indices for mode 'reversed'" in message
+
+
+def test_member_missing_in_a_mode(dataset_copy):
+    path = dataset_copy / "crush_properties.csv"
+    lines = [line for line in path.read_text().splitlines() if not line.startswith("reversed,radiator")]
+    path.write_text("\n".join(lines) + "\n")
+    _, message = problems_of(dataset_copy)
+    assert "value 'radiator': expected a row for member 'radiator' in mode 'reversed'" in message
+
+
+def test_every_problem_is_reported_at_once(dataset_copy):
+    edit(dataset_copy, "masses.csv", 1, "mass_kg", "-1")
+    edit(dataset_copy, "energy_indices.csv", 2, "lambda", "2")
+    error, message = problems_of(dataset_copy)
+    assert len(error.problems) == 2
+    assert message.startswith(f"dataset {dataset_copy} is invalid (2 problem(s)):")
+
+
+def test_body_must_move(dataset_copy):
+    edit(dataset_copy, "masses.csv", 1, "at_barrier", "true")
+    _, message = problems_of(dataset_copy)
+    assert "masses.csv, row 1, column at_barrier: value 'true': expected false" in message
+
+
+def test_not_a_folder(tmp_path):
+    _, message = problems_of(tmp_path / "nothing")
+    assert "expected a folder of CSV files" in message
+
+
+def test_unknown_mode(dataset):
+    with pytest.raises(KeyError, match="unknown mode 'sideways'; known: normal, reversed"):
+        dataset.design("sideways")
+
+
+@pytest.mark.parametrize(
+    "change,match",
+    [
+        (dict(mass_kg=-1.0), "mass_kg = -1.0, expected a finite number > 0"),
+        (dict(mass_kg=float("nan")), "mass_kg = nan, expected a finite number > 0"),
+    ],
+)
+def test_design_rejects_bad_mass(dataset, change, match):
+    with pytest.raises(ValueError, match=match):
+        dataset.design("normal").with_mass("engine", **change)
+
+
+def test_design_rejects_bad_member(dataset):
+    design = dataset.design("normal")
+    with pytest.raises(ValueError, match=r"q = 0.01, expected q >= p"):
+        design.with_member("torque_box", q=0.01)
+    with pytest.raises(ValueError, match=r"energy_index = 1.2, expected a number in \[0, 1\]"):
+        design.with_member("torque_box", energy_index=1.2)
+    with pytest.raises(ValueError, match="rear 'wheel' is not a mass"):
+        design.with_member("torque_box", rear="wheel")
+    with pytest.raises(ValueError, match="joins 'body' to itself"):
+        design.with_member("torque_box", front="body")
+    with pytest.raises(KeyError, match="unknown member 'spoiler'"):
+        design.member("spoiler")
+
+
+def test_options_reject_bad_values():
+    with pytest.raises(ValueError, match="unloading = 'plastic', expected one of elastic, rigid, paper-sign"):
+        lms.Options(unloading="plastic")
+    with pytest.raises(ValueError, match="dt_s = -1"):
+        lms.Options(dt_s=-1)
+    with pytest.raises(ValueError, match="stiff_factor = 0.5"):
+        lms.Options(stiff_factor=0.5)
+
+
+def test_paper_sign_refuses_a_coarse_step(dataset):
+    with pytest.raises(ValueError, match="too coarse"):
+        lms.simulate(dataset.design("normal"), lms.Options(unloading="paper-sign", dt_s=1e-3))
