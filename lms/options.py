@@ -46,7 +46,7 @@ class Options:
         every step). 1 keeps them all.
     """
 
-    unloading: str = "elastic"
+    unloading: str = "rigid"
     bottoming: str = "elastic"
     stiff_factor: float = 10.0
     sign_velocity_mps: float = 0.05

@@ -16,18 +16,22 @@ def one_mass(mass_kg, v0, *, length, p, q=None, s=1.0, energy_index, clearance=0
     return lms.Design(masses=masses, members=[member], v0_mps=v0, gamma=gamma)
 
 
-def test_linear_spring():
-    # p = s = 1: F = k d up to L, k = lambda m V0^2 / L^2 by eqs. 21-22.
-    m, v0, length, lam = 100.0, 10.0, 5.0, 0.2
-    k = lam * m * v0**2 / length**2
+@pytest.mark.parametrize("unloading", lms.UNLOADING)
+def test_linear_spring(unloading):
+    # p = s = 1: F = k d up to L, k = gamma lambda m V0^2 / L^2 by eqs. 21-22. gamma = 2 and
+    # lambda = 1 put the largest crush, L / sqrt(gamma lambda), short of L: the member stays in Z1,
+    # elastic and reversible under every unloading option.
+    m, v0, length, lam, gamma = 100.0, 10.0, 5.0, 1.0, 2.0
+    k = gamma * lam * m * v0**2 / length**2
     omega = math.sqrt(k / m)
-    design = one_mass(m, v0, length=length, p=1.0, energy_index=lam)
+    design = one_mass(m, v0, length=length, p=1.0, energy_index=lam, gamma=gamma)
     assert lms.tune(design).stiffness_npm[0] == pytest.approx(k, rel=1e-12)
     t_end = 1.2 * math.pi / omega
-    result = lms.simulate(design, lms.Options(dt_s=1e-5, t_end_s=t_end, record_every=1))
+    result = lms.simulate(design, lms.Options(unloading=unloading, dt_s=1e-5, t_end_s=t_end, record_every=1))
     h = result.history
     i = h["x_body_m"].idxmax()
     assert h["x_body_m"].max() == pytest.approx(v0 / omega, rel=1e-6)
+    assert h["x_body_m"].max() < length
     assert h.loc[i, "t_s"] == pytest.approx(0.5 * math.pi / omega, abs=2e-5)
     # the spring lets go at t = pi/omega with the speed it hit with, reversed
     assert result.masses.loc["body", "v_end_mps"] == pytest.approx(-v0, rel=1e-6)
