@@ -36,7 +36,11 @@ def build_parser():
     run.add_argument("--record-every", type=int, default=defaults.record_every,
                      help="keep every n-th step in the history")
     run.add_argument("--history", metavar="FILE.csv", help="write the time history as CSV")
+    run.add_argument("--rerun", metavar="FILE.rrd", help="save a Rerun recording of the run (no viewer needed)")
     run.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    view = commands.add_parser("view", help="open a Rerun recording in the Rerun viewer")
+    view.add_argument("recording", metavar="FILE.rrd")
+    view.add_argument("--web", action="store_true", help="serve the web viewer to a browser instead of a native window")
     return parser
 
 
@@ -44,8 +48,8 @@ def main(argv=None):
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return _run(args)
-    except (DatasetError, ValueError, KeyError) as error:
+        return _view(args) if args.command == "view" else _run(args)
+    except (DatasetError, ValueError, KeyError, FileNotFoundError, RuntimeError) as error:
         text = error.args[0] if isinstance(error, KeyError) and error.args else str(error)
         if isinstance(error, DatasetError):
             print(f"lms: error: {text}", file=sys.stderr)
@@ -67,11 +71,21 @@ def _run(args):
     result = simulate(design, options)
     if args.history:
         _write_atomic(Path(args.history), lambda path: result.history.to_csv(path, index=False))
+    if args.rerun:
+        from . import timeline
+
+        timeline.save_recording(result, args.rerun)
     if args.json:
         print(json.dumps(result.summary()))
     else:
         print(result.summary_table())
     return 0
+
+
+def _view(args):
+    from . import timeline
+
+    return timeline.view(args.recording, web=args.web)
 
 
 def _write_atomic(path, write):

@@ -7,6 +7,7 @@ Runs every study notebook through papermill with its parameters and writes one r
       figures/<run>/*.png        every figure
       summaries/<run>.json       machine-readable summary per single-mode run (= `lms run --json`)
       tables/*.csv               claims, variant study, sensitivity
+      recordings/*.rrd           Rerun timelines: normal, reversed, and both side by side
       report.md                  paper versus reproduction
 
 The folder is built in a temporary sibling and moved into place only when every step has
@@ -96,6 +97,12 @@ def build(out, options, log=print, steps=None):
         sensitivity = study.sensitivity(dataset, options)
         figures = {caption: f"figures/{path}" for caption, path in FIGURE_CAPTIONS.items()
                    if (staging / "figures" / path).is_file()}
+        from lms import timeline
+
+        (staging / "recordings").mkdir()
+        for mode, result in results.items():
+            timeline.save_recording(result, staging / "recordings" / f"{mode}.rrd")
+        timeline.save_recording(results, staging / "recordings" / "normal-vs-reversed.rrd")
         text = report.build(results, options, evaluation, variant_study, sensitivity, figures)
         (staging / "report.md").write_text(text, encoding="utf-8")
         evaluation.to_csv(staging / "tables" / "claims.csv")

@@ -50,6 +50,8 @@ def test_results_folder_is_complete(two_runs):
         assert f"variants/{name}.png" in figures
     for table in ("claims.csv", "variants-variants.csv", "variants-sensitivity.csv", "comparison-claims.csv"):
         assert (out / "tables" / table).is_file()
+    assert sorted(p.name for p in (out / "recordings").iterdir()) == [
+        "normal-vs-reversed.rrd", "normal.rrd", "reversed.rrd"]
     report = (out / "report.md").read_text()
     assert "# Paper versus reproduction" in report and "## Claims" in report
     for link in [line.split("](")[1].rstrip(")") for line in report.splitlines() if line.startswith("![")]:

@@ -1,0 +1,288 @@
+"""Rerun timelines of crashes: the one module that imports ``rerun``.
+
+`save_recording({"normal": r1, "reversed": r2}, "crash.rrd")` writes one recording with each
+run under its own root (``/normal``, ``/reversed``) on one shared ``time`` timeline, so one
+scrub moves both, and a default blueprint that opens laid out: a moving schematic of the car
+per run and time-series views of displacement, velocity, body deceleration (with the limit),
+crush and energy. Entity paths::
+
+    /<root>/masses/<mass>/{displacement,velocity,acceleration}
+    /<root>/members/<member>/{deformation,force,energy,zone}
+    /<root>/energy/{kinetic,contact_loss,total,e0}
+    /<root>/body/{deceleration,limit}
+    /<root>/barrier_force
+    /<root>/schematic/{masses,members,barrier}
+
+Everything is sent column-wise with `send_columns` on a duration timeline.
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from . import palette
+from .kernel import G
+
+TIMELINE = "time"
+APPLICATION_ID = "lms"
+
+# series: (entity leaf, history column pattern, label pattern with unit, scale)
+MASS_SERIES = (
+    ("displacement", "x_{}_m", "{} displacement [m]", 1.0),
+    ("velocity", "v_{}_mps", "{} velocity [m/s]", 1.0),
+    ("acceleration", "a_{}_mps2", "{} acceleration [m/s²]", 1.0),
+)
+MEMBER_SERIES = (
+    ("deformation", "deformation_{}_m", "{} deformation [m]", 1.0),
+    ("force", "force_{}_N", "{} force [kN]", 1e-3),
+    ("energy", "work_{}_J", "{} absorbed energy [kJ]", 1e-3),
+    ("zone", "zone_{}", "{} load zone [0-4]", 1.0),
+)
+
+
+def _rr():
+    import rerun
+
+    return rerun
+
+
+def layout(design):
+    """Reference positions (x0, y0) [m] of each mass for the schematic.
+
+    A mass's column is its number of member hops to the barrier along front links (the bumper
+    0, engine and suspension 1, the body 2); masses of one column are spread vertically.
+    """
+    hops = {m.id: (0 if m.at_barrier else None) for m in design.masses}
+    for _ in range(len(design.masses) + 1):
+        for member in design.members:
+            front = 0 if member.front == "barrier" else hops.get(member.front)
+            if front is not None and member.rear in hops and not design.mass(member.rear).at_barrier:
+                candidate = front + 1
+                if hops[member.rear] is None or candidate > hops[member.rear]:
+                    hops[member.rear] = candidate
+    depth = max([h for h in hops.values() if h is not None] + [0]) + 1
+    hops = {k: (depth if v is None else v) for k, v in hops.items()}
+    columns = {}
+    for mass in design.masses:
+        columns.setdefault(hops[mass.id], []).append(mass.id)
+    positions = {}
+    for hop, ids in columns.items():
+        for k, mass_id in enumerate(ids):
+            y = (k - (len(ids) - 1) / 2) * 0.6
+            positions[mass_id] = (-0.15 - 0.9 * hop, y)
+    return positions
+
+
+def _half_size(mass_kg, heaviest):
+    side = 0.08 + 0.22 * np.sqrt(mass_kg / heaviest)
+    return side, side * 0.8
+
+
+def log_result(result, recording, root):
+    """Log one `CrashResult` under `root` (e.g. ``"/normal"``) of a Rerun recording."""
+    rr = _rr()
+    h = result.history
+    design = result.design
+    root = "/" + root.strip("/")
+    times = rr.TimeColumn(TIMELINE, duration=h["t_s"].to_numpy())
+
+    def series(path, values, label, color):
+        recording.log(path, rr.SeriesLines(colors=[palette.rgb(color)], names=[label]), static=True)
+        recording.send_columns(path, indexes=[times], columns=rr.Scalars.columns(scalars=np.asarray(values, float)))
+
+    for i, mass in enumerate(design.masses):
+        color = palette.color("mass", mass.id, i)
+        for leaf, column, label, scale in MASS_SERIES:
+            series(f"{root}/masses/{mass.id}/{leaf}", h[column.format(mass.id)] * scale, label.format(mass.name), color)
+    for j, member in enumerate(design.members):
+        color = palette.color("member", member.id, j)
+        for leaf, column, label, scale in MEMBER_SERIES:
+            series(f"{root}/members/{member.id}/{leaf}", h[column.format(member.id)] * scale,
+                   label.format(member.name), color)
+    series(f"{root}/energy/kinetic", h["kinetic_energy_J"] * 1e-3, "kinetic energy [kJ]", palette.KINETIC_COLOR)
+    series(f"{root}/energy/contact_loss", h["contact_loss_J"] * 1e-3, "contact loss [kJ]", palette.CONTACT_COLOR)
+    series(f"{root}/energy/total", h["total_energy_J"] * 1e-3, "kinetic + absorbed + contact [kJ]", "#000000")
+    series(f"{root}/energy/e0", np.full(len(h), result.e0_j * 1e-3), "E0 [kJ]", "#555555")
+    body = design.masses[0]
+    series(f"{root}/body/deceleration", -h[f"a_{body.id}_mps2"] / G, f"{body.name} deceleration [g]",
+           palette.color("mass", body.id))
+    limit = dict(design.criteria).get("peak_body_decel_max_g")
+    if limit is not None:
+        series(f"{root}/body/limit", np.full(len(h), limit), f"{limit:g} g limit [g]", palette.LIMIT_COLOR)
+    series(f"{root}/barrier_force", h["barrier_force_N"] * 1e-3, "barrier force [kN]", "#000000")
+    _log_schematic(result, recording, root, times)
+
+
+def _log_schematic(result, recording, root, times):
+    rr = _rr()
+    h = result.history
+    design = result.design
+    n = len(h)
+    positions = layout(design)
+    heaviest = max(m.mass_kg for m in design.masses)
+    centers = np.empty((n, len(design.masses), 2))
+    for i, mass in enumerate(design.masses):
+        x0, y0 = positions[mass.id]
+        centers[:, i, 0] = x0 + h[f"x_{mass.id}_m"].to_numpy()
+        centers[:, i, 1] = y0
+    half = [_half_size(m.mass_kg, heaviest) for m in design.masses]
+    recording.log(f"{root}/schematic/masses", rr.Boxes2D.from_fields(
+        half_sizes=half, labels=[m.name for m in design.masses],
+        colors=[palette.rgb(palette.color("mass", m.id, i)) for i, m in enumerate(design.masses)]), static=True)
+    recording.send_columns(f"{root}/schematic/masses", indexes=[times],
+                           columns=rr.Boxes2D.columns(centers=centers.reshape(-1, 2)).partition([len(design.masses)] * n))
+
+    index = {m.id: i for i, m in enumerate(design.masses)}
+    pair_count = {}
+    strips = np.empty((n, len(design.members), 2, 2))
+    for j, member in enumerate(design.members):
+        pair = (member.rear, member.front)
+        offset = pair_count.get(pair, 0)
+        pair_count[pair] = offset + 1
+        dy = 0.05 * ((offset + 1) // 2) * (1 if offset % 2 else -1)
+        rear = centers[:, index[member.rear]]
+        strips[:, j, 0, 0] = rear[:, 0] + half[index[member.rear]][0]
+        strips[:, j, 0, 1] = rear[:, 1] + dy
+        if member.front == "barrier":
+            strips[:, j, 1, 0] = 0.0
+            strips[:, j, 1, 1] = rear[:, 1] + dy
+        else:
+            front = centers[:, index[member.front]]
+            strips[:, j, 1, 0] = front[:, 0] - half[index[member.front]][0]
+            strips[:, j, 1, 1] = front[:, 1] + dy
+    zones = np.stack([h[f"zone_{m.id}"].to_numpy() for m in design.members], axis=1)
+    colors = np.array([palette.rgb(palette.ZONE_COLORS[int(z)]) for z in range(5)], dtype=np.uint8)[zones.reshape(-1)]
+    recording.log(f"{root}/schematic/members", rr.LineStrips2D.from_fields(
+        labels=[m.name for m in design.members], radii=[0.012] * len(design.members)), static=True)
+    recording.send_columns(f"{root}/schematic/members", indexes=[times],
+                           columns=rr.LineStrips2D.columns(strips=list(strips.reshape(-1, 2, 2)), colors=colors)
+                           .partition([len(design.members)] * n))
+    top = 0.6 * max(1, len(design.masses))
+    recording.log(f"{root}/schematic/barrier", rr.LineStrips2D([[[0.02, -top], [0.02, top]]], radii=[0.03],
+                                                             colors=[[60, 60, 60]], labels=["rigid barrier"]),
+                  static=True)
+
+
+def blueprint(results):
+    """The default layout: schematics on the left, time-series tabs on the right."""
+    import rerun.blueprint as rrb
+
+    roots = [f"/{label}" for label in results]
+    first = next(iter(results.values()))
+    design = first.design
+
+    def paths(pattern):
+        return [pattern.format(root=root) for root in roots]
+
+    def mass_paths(leaf):
+        return [f"{root}/masses/{m.id}/{leaf}" for root in roots for m in design.masses]
+
+    def member_paths(leaf):
+        return [f"{root}/members/{m.id}/{leaf}" for root in roots for m in design.members]
+
+    schematics = [rrb.Spatial2DView(origin=f"{root}/schematic", name=f"{root.strip('/')}: schematic") for root in roots]
+    series = rrb.Tabs(
+        rrb.TimeSeriesView(name="Displacement [m]", contents=mass_paths("displacement")),
+        rrb.TimeSeriesView(name="Velocity [m/s]", contents=mass_paths("velocity")),
+        rrb.TimeSeriesView(name="Body deceleration [g]", contents=paths("{root}/body/**")),
+        rrb.TimeSeriesView(name="Crush [m]", contents=member_paths("deformation")),
+        rrb.TimeSeriesView(name="Member force [kN]", contents=member_paths("force")),
+        rrb.TimeSeriesView(name="Energy [kJ]", contents=paths("{root}/energy/**") + member_paths("energy")),
+        active_tab="Body deceleration [g]",
+    )
+    return rrb.Blueprint(rrb.Horizontal(rrb.Vertical(*schematics), series, column_shares=[2, 3]),
+                         collapse_panels=True)
+
+
+def save_recording(results, path):
+    """Write a Rerun recording (.rrd) of one or more runs, with the default blueprint.
+
+    Parameters
+    ----------
+    results : CrashResult or dict
+        One result (logged under its mode) or ``{root label: CrashResult}``.
+    path : str or Path
+        Output file; written to a temporary file first and moved into place.
+    """
+    rr = _rr()
+    results = dict(results) if isinstance(results, dict) else {results.design.mode: results}
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        recording = rr.RecordingStream(APPLICATION_ID, recording_id=f"lms-{'-'.join(results)}")
+        recording.save(tmp, default_blueprint=blueprint(results))
+        for label, result in results.items():
+            log_result(result, recording, label)
+        recording.flush()
+        recording.disconnect()
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def read_series(path):
+    """Read the scalar series of a recording back: ``{entity path: (times [s], values)}``."""
+    from rerun.chunk import RrdReader
+
+    out = {}
+    for chunk in RrdReader(str(path)).stream():
+        if TIMELINE not in chunk.timeline_names:
+            continue
+        batch = chunk.to_record_batch()
+        if "Scalars:scalars" not in batch.schema.names:
+            continue
+        t = batch.column(TIMELINE).to_numpy(zero_copy_only=False)
+        seconds = t.astype("timedelta64[ns]").astype(np.int64) / 1e9 if t.dtype.kind == "m" else t / 1e9
+        values = np.concatenate([np.asarray(v, float) for v in batch.column("Scalars:scalars").to_pylist()])
+        old_t, old_v = out.get(chunk.entity_path, (np.empty(0), np.empty(0)))
+        out[chunk.entity_path] = (np.concatenate([old_t, seconds]), np.concatenate([old_v, values]))
+    return {k: (t[np.argsort(t, kind="stable")], v[np.argsort(t, kind="stable")]) for k, (t, v) in out.items()}
+
+
+def has_blueprint(path):
+    """True if the recording file carries a blueprint."""
+    from rerun.chunk import RrdReader
+
+    return bool(RrdReader(str(path)).blueprints())
+
+
+def viewer_command(path, web=False):
+    """The command that opens a recording in the Rerun viewer (native, or served to a browser)."""
+    command = [sys.executable, "-m", "rerun"]
+    if web:
+        command.append("--web-viewer")
+    return command + [str(path)]
+
+
+def view(path, web=False):
+    """Open a recording in the Rerun viewer.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the file does not exist.
+    RuntimeError
+        If no native viewer can start here (no display) and `web` is false.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no recording at {path}")
+    if not web and sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise RuntimeError(f"no display for the native Rerun viewer here; use `lms view --web {path}` to serve it "
+                           "to a browser, or open the file on a machine with a screen")
+    return subprocess.call(viewer_command(path, web))
+
+
+def rerun_executable():
+    """Path of the `rerun` command-line tool shipped with rerun-sdk, if any."""
+    return shutil.which("rerun", path=os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")]))

@@ -1,0 +1,93 @@
+"""Rerun recordings: series equal the history sample for sample, blueprint, `rerun rrd verify`."""
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+import lms
+from lms import study, timeline
+from lms.cli import main as cli_main
+
+
+@pytest.fixture(scope="module")
+def results(dataset):
+    return study.run_modes(dataset, lms.Options(t_end_s=0.08))
+
+
+@pytest.fixture(scope="module")
+def recording(results, tmp_path_factory):
+    return timeline.save_recording(results, tmp_path_factory.mktemp("rrd") / "both.rrd")
+
+
+def test_series_equal_history(results, recording):
+    series = timeline.read_series(recording)
+    for mode, result in results.items():
+        h = result.history
+        t = h["t_s"].to_numpy()
+        for mass in result.design.masses:
+            for leaf, column, _, scale in timeline.MASS_SERIES:
+                times, values = series[f"/{mode}/masses/{mass.id}/{leaf}"]
+                assert np.allclose(times, t, rtol=0, atol=1e-9)  # the timeline is in integer nanoseconds
+                assert np.array_equal(values, h[column.format(mass.id)].to_numpy() * scale)
+        for member in result.design.members:
+            for leaf, column, _, scale in timeline.MEMBER_SERIES:
+                _, values = series[f"/{mode}/members/{member.id}/{leaf}"]
+                assert np.array_equal(values, h[column.format(member.id)].to_numpy() * scale)
+        _, decel = series[f"/{mode}/body/deceleration"]
+        assert np.array_equal(decel, -h["a_body_mps2"].to_numpy() / lms.kernel.G)
+        _, kinetic = series[f"/{mode}/energy/kinetic"]
+        assert np.array_equal(kinetic, h["kinetic_energy_J"].to_numpy() * 1e-3)
+        _, limit = series[f"/{mode}/body/limit"]
+        assert np.all(limit == 32.0)
+
+
+def test_schematic_moves_with_the_masses(results, recording):
+    from rerun.chunk import RrdReader
+
+    centers = {}
+    for chunk in RrdReader(str(recording)).stream():
+        if chunk.entity_path == "/normal/schematic/masses" and "time" in chunk.timeline_names:
+            batch = chunk.to_record_batch()
+            centers.setdefault("rows", []).extend(batch.column("Boxes2D:centers").to_pylist())
+    rows = centers["rows"]
+    h = results["normal"].history
+    assert len(rows) == len(h)
+    body_x = np.array([row[0][0] for row in rows])
+    x0 = timeline.layout(results["normal"].design)["body"][0]
+    assert np.allclose(body_x, x0 + h["x_body_m"].to_numpy(), atol=1e-6)  # stored as float32
+
+
+def test_recording_holds_a_blueprint(recording):
+    assert timeline.has_blueprint(recording)
+
+
+def test_rerun_rrd_verify_accepts_the_file(recording):
+    exe = timeline.rerun_executable()
+    assert exe, "the rerun CLI ships with rerun-sdk"
+    env = {**os.environ, "RERUN_ANALYTICS": "0"}
+    subprocess.run([exe, "analytics", "disable"], capture_output=True, env=env, timeout=60)
+    done = subprocess.run([exe, "rrd", "verify", str(recording)], capture_output=True, text=True, env=env, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "verified without error" in done.stdout + done.stderr
+
+
+def test_cli_writes_a_recording(tmp_path, capsys):
+    path = tmp_path / "normal.rrd"
+    assert cli_main(["run", "--mode", "normal", "--t-end", "0.02", "--rerun", str(path)]) == 0
+    assert path.is_file() and timeline.has_blueprint(path)
+    assert "/normal/masses/body/velocity" in timeline.read_series(path)
+    assert [p.name for p in tmp_path.iterdir()] == ["normal.rrd"]
+
+
+def test_view_without_display_says_what_to_do(tmp_path, capsys, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    path = tmp_path / "r.rrd"
+    assert cli_main(["run", "--mode", "normal", "--t-end", "0.01", "--rerun", str(path)]) == 0
+    capsys.readouterr()
+    assert cli_main(["view", str(path)]) == 2
+    assert "lms view --web" in capsys.readouterr().err
+    assert cli_main(["view", str(tmp_path / "missing.rrd")]) == 2
+    assert "no recording at" in capsys.readouterr().err
+    assert timeline.viewer_command(path, web=True)[-2:] == ["--web-viewer", str(path)]
