@@ -1,0 +1,357 @@
+"""The interactive explorer: ipywidgets controls, plots and readouts for one design.
+
+``Explorer().widget`` in a notebook (or under Voila) shows controls for the structural mode,
+every member's energy index λ, γ, V0, the masses, the interpretation options and the end
+time; each change re-simulates and redraws the plots and readouts in place. Values the model
+rejects (a mass of zero, say) show a warning in the widget and keep the last good result.
+"""
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import shutil
+from pathlib import Path
+
+import ipywidgets as w
+import numpy as np
+import PIL.Image
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from . import palette
+from .dataset import PAPER_DATASET, load_dataset
+from .kernel import G
+from .options import BOTTOMING, UNLOADING, Options
+from .simulate import simulate
+
+LAMBDA_SUM_WARNING = 1.2  # above this the members could absorb far more than E0: say so
+
+
+class Explorer:
+    """Interactive exploration of one dataset's designs.
+
+    Parameters
+    ----------
+    dataset_folder : str or Path
+        The dataset to start from (the paper's by default); "paper values" resets to it.
+    mode : str
+        Initial structural mode.
+    """
+
+    def __init__(self, dataset_folder=PAPER_DATASET, mode="normal"):
+        self.dataset_folder = Path(dataset_folder)
+        self.dataset = load_dataset(self.dataset_folder)
+        self.result = None
+        self._updating = False
+        defaults = Options()
+        design = self.dataset.design(mode)
+        self._lambdas = {m: {k: v for k, v in self.dataset.energy_indices[m].items()} for m in self.dataset.modes}
+
+        slider = dict(continuous_update=False, style={"description_width": "150px"}, layout=w.Layout(width="470px"))
+        self.mode = w.ToggleButtons(options=list(self.dataset.modes), value=mode, description="mode")
+        self.lambdas = {
+            m.id: w.FloatSlider(value=m.energy_index, min=0.0, max=1.0, step=0.001, readout_format=".3f",
+                                description=f"λ {m.name}", **slider)
+            for m in design.members
+        }
+        for member_id, control in self.lambdas.items():
+            control.add_class(f"lms-lambda-{member_id}")
+        self.gamma = w.FloatSlider(value=self.dataset.gamma, min=0.5, max=1.5, step=0.01, description="γ", **slider)
+        self.v0 = w.FloatSlider(value=self.dataset.v0_mps, min=2.0, max=30.0, step=0.1, description="V0 [m/s]",
+                                **slider)
+        self.masses = {
+            m.id: w.FloatText(value=m.mass_kg, description=f"{m.name} [kg]", style={"description_width": "150px"},
+                              layout=w.Layout(width="300px"))
+            for m in design.masses
+        }
+        self.unloading = w.Dropdown(options=list(UNLOADING), value=defaults.unloading, description="unloading")
+        self.bottoming = w.Dropdown(options=list(BOTTOMING), value=defaults.bottoming, description="bottoming")
+        self.t_end = w.FloatSlider(value=defaults.t_end_s * 1000, min=20, max=300, step=5, description="end time [ms]",
+                                   **slider)
+        self.reset_button = w.Button(description="paper values", icon="undo")
+        self.export_folder = w.Text(value="explorer-export", description="export to")
+        self.export_dataset_button = w.Button(description="export dataset")
+        self.export_history_button = w.Button(description="export history")
+        self.status = w.HTML()
+        self.status.add_class("lms-status")
+        self.readouts = {name: w.HTML() for name in ("peak", "front_share", "stop", "rebound", "closure")}
+        for name, widget in self.readouts.items():
+            widget.add_class(f"lms-readout-{name}")
+        self.image = w.Image(format="png", layout=w.Layout(width="100%"))
+
+        self._drawn_limits = None
+        self._figure, self._axes = self._make_figure()
+        self.reset_button.on_click(lambda _: self.reset())
+        self.export_dataset_button.on_click(lambda _: self._export(self.export_dataset))
+        self.export_history_button.on_click(lambda _: self._export(self.export_history))
+        self.mode.observe(self._on_mode, names="value")
+        for control in self._controls():
+            control.observe(lambda change: self.update(), names="value")
+        self.widget = self._layout()
+        self.update()
+
+    # -- state ------------------------------------------------------------------
+    def _controls(self):
+        return [*self.lambdas.values(), self.gamma, self.v0, *self.masses.values(), self.unloading, self.bottoming,
+                self.t_end]
+
+    def options(self):
+        """The `Options` the controls describe."""
+        return Options(unloading=self.unloading.value, bottoming=self.bottoming.value, t_end_s=self.t_end.value / 1000)
+
+    def design(self):
+        """The `Design` the controls describe (raises ValueError for values the model rejects)."""
+        design = self.dataset.design(self.mode.value, gamma=self.gamma.value, v0_mps=self.v0.value)
+        for member_id, control in self.lambdas.items():
+            design = design.with_member(member_id, energy_index=control.value)
+        for mass_id, control in self.masses.items():
+            design = design.with_mass(mass_id, mass_kg=control.value)
+        return design
+
+    def _on_mode(self, change):
+        self._lambdas[change["old"]] = {k: c.value for k, c in self.lambdas.items()}
+        with self._hold():
+            for member_id, value in self._lambdas[change["new"]].items():
+                self.lambdas[member_id].value = value
+        self.update()
+
+    @contextlib.contextmanager
+    def _hold(self):
+        """Set several controls without re-simulating after each."""
+        self._updating = True
+        try:
+            yield
+        finally:
+            self._updating = False
+
+    def reset(self):
+        """Restore every control to the dataset's values and the default options."""
+        defaults = Options()
+        self._lambdas = {m: dict(self.dataset.energy_indices[m]) for m in self.dataset.modes}
+        with self._hold():
+            for member_id, control in self.lambdas.items():
+                control.value = self._lambdas[self.mode.value][member_id]
+            self.gamma.value = self.dataset.gamma
+            self.v0.value = self.dataset.v0_mps
+            for mass in self.dataset.masses:
+                self.masses[mass["mass_id"]].value = mass["mass_kg"]
+            self.unloading.value = defaults.unloading
+            self.bottoming.value = defaults.bottoming
+            self.t_end.value = defaults.t_end_s * 1000
+        self.update()
+
+    # -- simulation ---------------------------------------------------------------
+    def update(self):
+        """Re-simulate from the controls; on rejected values warn and keep the last result."""
+        if self._updating:
+            return
+        try:
+            design = self.design()
+            options = self.options()
+            result = simulate(design, options)
+        except (ValueError, KeyError) as error:
+            self.status.value = f"<b style='color:#c0392b'>Rejected, showing the last good result:</b> {error}"
+            return
+        notes = []
+        total = sum(m.energy_index for m in design.members)
+        if total > LAMBDA_SUM_WARNING:
+            notes.append(f"λ sum to {total:.3f}, far above 1: the members could absorb {100 * total:.0f} % of E0 "
+                         "at full crush, so most will not be consumed.")
+        self.result = result
+        self.status.value = ("<span style='color:#b9770e'>" + " ".join(notes) + "</span>") if notes else \
+            "<span style='color:#1e8449'>ok</span>"
+        self._show(result)
+
+    def readout_values(self):
+        """The readouts of the current result, as numbers."""
+        r = self.result
+        return {
+            "peak_body_decel_g": r.peak_body_decel_g,
+            "front_share": r.front_share,
+            "body_stop_ms": None if r.body_stop_s is None else r.body_stop_s * 1000,
+            "rebound_mps": float(r.masses["rebound_mps"].iloc[0]),
+            "energy_closure_error": r.energy_closure_error,
+        }
+
+    def _show(self, r):
+        values = self.readout_values()
+        checks = r.checks
+        peak_ok = checks.get("peak_body_decel_max_g", (None, None, True))
+        share_ok = checks.get("front_share_min", (None, None, True))
+
+        def mark(ok):
+            return "<b style='color:#1e8449'>pass</b>" if ok else "<b style='color:#c0392b'>FAIL</b>"
+
+        self.readouts["peak"].value = (f"peak body deceleration <b><span class='lms-value'>"
+                                       f"{values['peak_body_decel_g']:.2f}</span> g</b> at {r.peak_time_s * 1000:.1f} ms"
+                                       f" — limit {peak_ok[0] if peak_ok[0] is not None else '–'} g: {mark(peak_ok[2])}")
+        self.readouts["front_share"].value = (f"front-structure share <b><span class='lms-value'>"
+                                              f"{100 * values['front_share']:.1f}</span> %</b> — minimum "
+                                              f"{100 * share_ok[0] if share_ok[0] is not None else 0:.0f} %: "
+                                              f"{mark(share_ok[2])}")
+        stop = values["body_stop_ms"]
+        self.readouts["stop"].value = ("body stops at <b><span class='lms-value'>"
+                                       + ("never" if stop is None else f"{stop:.1f}") + "</span> ms</b>")
+        self.readouts["rebound"].value = (f"body rebound <b><span class='lms-value'>{values['rebound_mps']:.2f}"
+                                          "</span> m/s</b>")
+        self.readouts["closure"].value = (f"energy-closure error <span class='lms-value'>"
+                                          f"{values['energy_closure_error']:.1e}</span> of E0")
+        self._draw(r)
+
+    # -- plots --------------------------------------------------------------------
+    # The figure and its artists are made once; an update only moves data and redraws, so that a
+    # control change reaches the screen in well under 150 ms.
+    def _make_figure(self):
+        fig = Figure(figsize=(11, 6.5), dpi=72)
+        FigureCanvasAgg(fig)
+        axes = fig.subplots(2, 2)
+        (acc, crush), (energy, bars) = axes
+        design = self.dataset.design(self.mode.value)
+        body = design.masses[0]
+        self._lines = {"decel": acc.plot([], [], color=palette.color("mass", body.id), label=body.name)[0],
+                       "peak": acc.plot([], [], "o", color=palette.LIMIT_COLOR)[0]}
+        limit = dict(design.criteria).get("peak_body_decel_max_g")
+        if limit is not None:
+            acc.axhline(limit, color=palette.LIMIT_COLOR, linestyle="--", linewidth=1, label=f"{limit:g} g limit")
+        acc.set_title("body deceleration [g]")
+        acc.legend(fontsize=7, loc="upper right")
+        self._crush = [crush.plot([], [], color=palette.color("member", m.id, j), label=m.name)[0]
+                       for j, m in enumerate(design.members)]
+        crush.set_title("crush δ [m]")
+        crush.legend(fontsize=7, ncol=2, loc="upper left")
+        names = ["contact loss"] + [m.name for m in design.members] + ["kinetic"]
+        colors = [palette.CONTACT_COLOR] + [palette.color("member", m.id, j) for j, m in enumerate(design.members)] + \
+                 ["#5d6d7e"]
+        self._stack = [energy.plot([], [], color=c, linewidth=1.5, label=n)[0] for c, n in zip(colors, names)]
+        self._e0 = energy.axhline(0.0, color="black", linestyle="--", linewidth=1, label="E0")
+        energy.set_title("energy [kJ], cumulative: contact, + members, + kinetic")
+        energy.legend(fontsize=6, ncol=3, loc="center right")
+        x = np.arange(len(design.members))
+        self._bars_lambda = bars.bar(x - 0.2, np.zeros(len(x)), width=0.4, color="#bdc3c7", label="λ (input)")
+        self._bars_absorbed = bars.bar(x + 0.2, np.zeros(len(x)), width=0.4, color=colors[1:-1], label="absorbed")
+        bars.set_xticks(x, [m.name for m in design.members], rotation=30, ha="right", fontsize=7)
+        bars.set_title("energy absorbed beside λ [% of E0]")
+        bars.legend(fontsize=7)
+        for ax in (acc, crush, energy):
+            ax.set_xlabel("t [ms]")
+        for ax in axes.flat:
+            ax.grid(True, alpha=0.3)
+        fig.tight_layout()
+        return fig, axes
+
+    def _animated(self):
+        return [self._lines["decel"], self._lines["peak"], *self._crush, *self._stack, self._e0,
+                *self._bars_lambda, *self._bars_absorbed]
+
+    def _limits(self, r):
+        """Axis limits rounded to steps, so that most updates keep them (and the cached background)."""
+        h = r.history
+        limit = dict(r.design.criteria).get("peak_body_decel_max_g", 0.0)
+        top_g = 10 * np.ceil(max(1.1 * limit, 1.05 * r.peak_body_decel_g, 1.0) / 10)
+        low_g = 10 * np.floor(min(0.0, (-h[f"a_{r.design.masses[0].id}_mps2"] / G).min()) / 10)
+        crush = [h[f"deformation_{m.id}_m"] for m in r.design.members]
+        top_d = 0.2 * np.ceil(max(0.2, max(c.max() for c in crush)) * 1.05 / 0.2)
+        low_d = 0.1 * np.floor(min(-0.05, min(c.min() for c in crush)) / 0.1)
+        shares = 100 * max(r.members["lambda"].max(), r.members["energy_fraction"].max(), 0.1)
+        return ((0, r.options.t_end_s * 1000), (low_g, top_g), (low_d, top_d), (0, 1.08 * r.e0_j / 1000),
+                (0.0, 10 * np.ceil(shares / 10)))  # absorbed energy is never negative (passive members)
+
+    def _draw(self, r):
+        h = r.history
+        t = h["t_s"].to_numpy() * 1000
+        (acc, crush), (energy, bars) = self._axes
+        body = r.design.masses[0]
+        self._lines["decel"].set_data(t, -h[f"a_{body.id}_mps2"].to_numpy() / G)
+        self._lines["peak"].set_data([r.peak_time_s * 1000], [r.peak_body_decel_g])
+        for line, m in zip(self._crush, r.design.members):
+            line.set_data(t, h[f"deformation_{m.id}_m"].to_numpy())
+        layers = [h["contact_loss_J"].to_numpy()] + [h[f"work_{m.id}_J"].to_numpy() for m in r.design.members] + \
+                 [h["kinetic_energy_J"].to_numpy()]
+        for line, cumulative in zip(self._stack, np.cumsum(layers, axis=0) / 1000):
+            line.set_data(t, cumulative)
+        self._e0.set_ydata([r.e0_j / 1000] * 2)
+        for bar, value in zip(self._bars_lambda, r.members["lambda"]):
+            bar.set_height(100 * value)
+        for bar, value in zip(self._bars_absorbed, r.members["energy_fraction"]):
+            bar.set_height(100 * value)
+        limits = self._limits(r)
+        canvas = self._figure.canvas
+        if limits != self._drawn_limits:  # new ticks: redraw the static parts once and cache them
+            t_lim, g_lim, d_lim, e_lim, b_lim = limits
+            for ax in (acc, crush, energy):
+                ax.set_xlim(*t_lim)
+            acc.set_ylim(*g_lim)
+            crush.set_ylim(*d_lim)
+            energy.set_ylim(*e_lim)
+            bars.set_ylim(*b_lim)
+            for artist in self._animated():
+                artist.set_animated(True)
+            canvas.draw()
+            self._background = canvas.copy_from_bbox(self._figure.bbox)
+            self._drawn_limits = limits
+        canvas.restore_region(self._background)
+        for artist in self._animated():
+            artist.axes.draw_artist(artist)
+        width, height = canvas.get_width_height()
+        image = PIL.Image.frombuffer("RGBA", (width, height), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
+        buffer = io.BytesIO()
+        image.save(buffer, format="png", compress_level=1)
+        self.image.value = buffer.getvalue()
+
+    # -- export -------------------------------------------------------------------
+    def _export(self, action):
+        try:
+            path = action(Path(self.export_folder.value))
+        except (OSError, ValueError) as error:
+            self.status.value = f"<b style='color:#c0392b'>Export failed:</b> {error}"
+            return
+        self.status.value = f"<span style='color:#1e8449'>wrote {path}</span>"
+
+    def export_dataset(self, folder):
+        """Write the current parameters as a dataset folder that `lms.load_dataset` accepts."""
+        design = self.design()  # refuse to export values the model rejects
+        self._lambdas[self.mode.value] = {k: c.value for k, c in self.lambdas.items()}
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        for name in ("members.csv", "crush_properties.csv", "criteria.csv"):
+            shutil.copyfile(self.dataset_folder / name, folder / name)
+        with open(folder / "masses.csv", "w", newline="") as handle:
+            writer = csv.writer(handle)
+            writer.writerow(["mass_id", "name", "mass_kg", "at_barrier"])
+            for m in design.masses:
+                writer.writerow([m.id, m.name, repr(float(m.mass_kg)), "true" if m.at_barrier else "false"])
+        with open(folder / "energy_indices.csv", "w", newline="") as handle:
+            writer = csv.writer(handle)
+            writer.writerow(["mode", "member_id", "lambda"])
+            for mode in self.dataset.modes:
+                for m in design.members:
+                    writer.writerow([mode, m.id, repr(float(self._lambdas[mode][m.id]))])
+        with open(folder / "impact.csv", "w", newline="") as handle:
+            writer = csv.writer(handle)
+            writer.writerow(["v0_mps", "gamma"])
+            writer.writerow([repr(float(design.v0_mps)), repr(float(design.gamma))])
+        return folder
+
+    def export_history(self, folder):
+        """Write the current result's history as ``<folder>/history-<mode>.csv``."""
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / f"history-{self.result.design.mode}.csv"
+        self.result.history.to_csv(path, index=False)
+        return path
+
+    # -- layout -------------------------------------------------------------------
+    def _layout(self):
+        title = w.HTML("<h3>lms explorer — Ofochebe et al. (2015) front structure</h3>")
+        controls = w.VBox([
+            self.mode,
+            w.HTML("<b>energy indices λ</b>"), *self.lambdas.values(),
+            w.HTML("<b>impact</b>"), self.gamma, self.v0,
+            w.HTML("<b>masses</b>"), *self.masses.values(),
+            w.HTML("<b>options</b>"), self.unloading, self.bottoming, self.t_end,
+            w.HBox([self.reset_button]),
+            w.HBox([self.export_folder]), w.HBox([self.export_dataset_button, self.export_history_button]),
+        ], layout=w.Layout(width="490px", min_width="490px"))
+        readouts = w.VBox([*self.readouts.values(), self.status])
+        return w.VBox([title, w.HBox([controls, w.VBox([readouts, self.image], layout=w.Layout(width="100%"))])])

@@ -1,0 +1,92 @@
+"""The explorer headless: readouts equal lms, reset, rejected values, export round trip."""
+import numpy as np
+import pandas as pd
+import pytest
+
+import lms
+from lms.explorer import Explorer
+
+
+@pytest.fixture
+def explorer():
+    return Explorer()
+
+
+def expected(design, options):
+    return lms.simulate(design, options)
+
+
+def test_readouts_equal_lms(explorer, dataset):
+    explorer.lambdas["front_frame"].value = 0.6
+    explorer.masses["engine"].value = 200.0
+    explorer.v0.value = 12.0
+    explorer.bottoming.value = "hold"
+    design = dataset.design("normal", v0_mps=12.0).with_member("front_frame", energy_index=0.6).with_mass(
+        "engine", mass_kg=200.0)
+    result = expected(design, lms.Options(bottoming="hold"))
+    values = explorer.readout_values()
+    assert values["peak_body_decel_g"] == result.peak_body_decel_g
+    assert values["front_share"] == result.front_share
+    assert values["energy_closure_error"] == result.energy_closure_error
+    assert values["rebound_mps"] == result.masses.loc["body", "rebound_mps"]
+    assert f"{result.peak_body_decel_g:.2f}</span> g" in explorer.readouts["peak"].value
+    assert f"{100 * result.front_share:.1f}</span> %" in explorer.readouts["front_share"].value
+    assert explorer.image.value[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_mode_switch_keeps_each_modes_lambdas(explorer, dataset):
+    explorer.lambdas["torque_box"].value = 0.3
+    explorer.mode.value = "reversed"
+    assert explorer.lambdas["torque_box"].value == dataset.energy_indices["reversed"]["torque_box"]
+    assert explorer.result.design.mode == "reversed"
+    assert explorer.readout_values()["peak_body_decel_g"] == expected(dataset.design("reversed"), lms.Options()).peak_body_decel_g
+    explorer.mode.value = "normal"
+    assert explorer.lambdas["torque_box"].value == 0.3
+
+
+def test_reset_restores_the_dataset(explorer, dataset):
+    paper = explorer.readout_values()
+    explorer.lambdas["sheet_metal"].value = 0.9
+    explorer.gamma.value = 1.3
+    explorer.masses["body"].value = 900.0
+    explorer.unloading.value = "elastic"
+    assert explorer.readout_values() != paper
+    explorer.reset_button.click()
+    assert explorer.readout_values() == paper
+    assert explorer.lambdas["sheet_metal"].value == 0.25 and explorer.masses["body"].value == 750.0
+    assert explorer.unloading.value == lms.Options().unloading
+
+
+def test_rejected_value_warns_and_keeps_the_last_result(explorer):
+    good = explorer.result
+    explorer.masses["engine"].value = 0.0
+    assert explorer.result is good
+    assert "Rejected" in explorer.status.value and "mass_kg = 0.0" in explorer.status.value
+    explorer.masses["engine"].value = 170.0
+    assert explorer.result is not good and explorer.status.value.endswith("ok</span>")
+
+
+def test_lambda_sum_far_above_one_is_flagged(explorer):
+    for control in explorer.lambdas.values():
+        control.value = 0.5
+    assert "far above 1" in explorer.status.value and "4.000" in explorer.status.value
+    assert explorer.result.members["lambda"].sum() == pytest.approx(4.0)
+
+
+def test_export_round_trips_through_the_loader(explorer, tmp_path):
+    explorer.lambdas["front_frame"].value = 0.55
+    explorer.masses["suspension"].value = 80.0
+    explorer.v0.value = 15.0
+    explorer.export_folder.value = str(tmp_path / "mine")
+    explorer.export_dataset_button.click()
+    assert "wrote" in explorer.status.value
+    loaded = lms.load_dataset(tmp_path / "mine")
+    design = loaded.design("normal")
+    assert design.member("front_frame").energy_index == 0.55
+    assert design.mass("suspension").mass_kg == 80.0 and design.v0_mps == 15.0
+    again = lms.simulate(design, explorer.options())
+    assert again.peak_body_decel_g == explorer.readout_values()["peak_body_decel_g"]
+    assert loaded.design("reversed").member("front_frame").energy_index == 0.025
+    explorer.export_history_button.click()
+    history = pd.read_csv(tmp_path / "mine" / "history-normal.csv")
+    assert np.allclose(history["v_body_mps"], explorer.result.history["v_body_mps"])
