@@ -23,6 +23,7 @@ from . import palette
 from .dataset import PAPER_DATASET, load_dataset
 from .kernel import G
 from .options import BOTTOMING, UNLOADING, Options
+from .plots import energy_layers
 from .simulate import simulate
 
 LAMBDA_SUM_WARNING = 1.2  # above this the members could absorb far more than E0: say so
@@ -222,7 +223,7 @@ class Explorer:
         crush.legend(fontsize=7, ncol=2, loc="upper left")
         names = ["contact loss"] + [m.name for m in design.members] + ["kinetic"]
         colors = [palette.CONTACT_COLOR] + [palette.color("member", m.id, j) for j, m in enumerate(design.members)] + \
-                 ["#5d6d7e"]
+                 ["#5d6d7e"]  # a darker kinetic line than the stacked plots' light fill
         self._stack = [energy.plot([], [], color=c, linewidth=1.5, label=n)[0] for c, n in zip(colors, names)]
         self._e0 = energy.axhline(0.0, color="black", linestyle="--", linewidth=1, label="E0")
         energy.set_title("energy [kJ], cumulative: contact, + members, + kinetic")
@@ -266,9 +267,8 @@ class Explorer:
         self._lines["peak"].set_data([r.peak_time_s * 1000], [r.peak_body_decel_g])
         for line, m in zip(self._crush, r.design.members):
             line.set_data(t, h[f"deformation_{m.id}_m"].to_numpy())
-        layers = [h["contact_loss_J"].to_numpy()] + [h[f"work_{m.id}_J"].to_numpy() for m in r.design.members] + \
-                 [h["kinetic_energy_J"].to_numpy()]
-        for line, cumulative in zip(self._stack, np.cumsum(layers, axis=0) / 1000):
+        _, _, layers = energy_layers(r)
+        for line, cumulative in zip(self._stack, np.cumsum(layers, axis=0)):
             line.set_data(t, cumulative)
         self._e0.set_ydata([r.e0_j / 1000] * 2)
         for bar, value in zip(self._bars_lambda, r.members["lambda"]):

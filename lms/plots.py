@@ -109,24 +109,30 @@ def weak_crush(results):
     return crush(results, WEAK, "Axial crush of the other members")
 
 
+def energy_layers(result):
+    """The energy ledger's layers, bottom to top: (names, colours, values [kJ] per layer)."""
+    h = result.history
+    members = result.design.members
+    names = ["contact loss (bumper)"] + [m.name for m in members] + ["kinetic energy"]
+    colors = [palette.CONTACT_COLOR] + [palette.color("member", m.id, j) for j, m in enumerate(members)] + \
+        [palette.KINETIC_COLOR]
+    columns = ["contact_loss_J"] + [f"work_{m.id}_J" for m in members] + ["kinetic_energy_J"]
+    return names, colors, h[columns].to_numpy().T / 1000.0
+
+
+def _panels(runs, height):
+    """A figure with one panel per run, stacked: yields (figure, axes, label, result)."""
+    fig = Figure(figsize=(8.5, height * len(runs)), layout="constrained")
+    return fig, [(fig.add_subplot(len(runs), 1, k + 1), label, r) for k, (label, r) in enumerate(runs.items())]
+
+
 def energy(result):
     """Energy history (Figure 7): kinetic, each member's work (stacked), contact loss, their sum vs E0."""
-    runs = _runs(result)
-    fig = Figure(figsize=(8, 4.5 * len(runs)), layout="constrained")
-    for k, (label, r) in enumerate(runs.items()):
-        ax = fig.add_subplot(len(runs), 1, k + 1)
+    fig, panels = _panels(_runs(result), 4.5)
+    for ax, label, r in panels:
         h = r.history
         t = h["t_s"] * 1000.0
-        layers = [h["contact_loss_J"] / 1000.0]
-        colors = [palette.CONTACT_COLOR]
-        names = ["contact loss (bumper)"]
-        for j, member in enumerate(r.design.members):
-            layers.append(h[f"work_{member.id}_J"] / 1000.0)
-            colors.append(palette.color("member", member.id, j))
-            names.append(member.name)
-        layers.append(h["kinetic_energy_J"] / 1000.0)
-        colors.append(palette.KINETIC_COLOR)
-        names.append("kinetic energy")
+        names, colors, layers = energy_layers(r)
         ax.stackplot(t, *layers, colors=colors, labels=names, alpha=0.85)
         ax.plot(t, h["total_energy_J"] / 1000.0, color="black", linewidth=1.2, label="sum")
         ax.axhline(r.e0_j / 1000.0, color="black", linestyle="--", linewidth=1, label=f"E0 = {r.e0_j / 1000:.1f} kJ")
@@ -175,10 +181,8 @@ def force_paths(result):
 
 def energy_split(results):
     """Table 1 beside the simulation: lambda and the energy each member absorbed, as bars."""
-    runs = _runs(results)
-    fig = Figure(figsize=(9, 3.8 * len(runs)), layout="constrained")
-    for k, (label, r) in enumerate(runs.items()):
-        ax = fig.add_subplot(len(runs), 1, k + 1)
+    fig, panels = _panels(_runs(results), 3.8)
+    for ax, label, r in panels:
         m = r.members
         x = np.arange(len(m))
         ax.bar(x - 0.2, m["lambda"] * 100, width=0.4, color="#bdc3c7", label="λ (Table 1, an input)")

@@ -93,18 +93,20 @@ def test_missing_column(dataset_copy):
     assert "masses.csv, column mass_kg: expected a column 'mass_kg' (header has: mass_id, name, weight, at_barrier)" in message
 
 
-def test_mode_without_energy_indices(dataset_copy):
-    path = dataset_copy / "energy_indices.csv"
-    lines = [line for line in path.read_text().splitlines() if not line.startswith("reversed")]
+def drop_rows(folder, file, prefix):
+    path = folder / file
+    lines = [line for line in path.read_text().splitlines() if not line.startswith(prefix)]
     path.write_text("\n".join(lines) + "\n")
+
+
+def test_mode_without_energy_indices(dataset_copy):
+    drop_rows(dataset_copy, "energy_indices.csv", "reversed")
     _, message = problems_of(dataset_copy)
     assert "energy_indices.csv, column mode: value 'reversed': expected energy indices for mode 'reversed'" in message
 
 
 def test_member_missing_in_a_mode(dataset_copy):
-    path = dataset_copy / "crush_properties.csv"
-    lines = [line for line in path.read_text().splitlines() if not line.startswith("reversed,radiator")]
-    path.write_text("\n".join(lines) + "\n")
+    drop_rows(dataset_copy, "crush_properties.csv", "reversed,radiator")
     _, message = problems_of(dataset_copy)
     assert "value 'radiator': expected a row for member 'radiator' in mode 'reversed'" in message
 

@@ -95,7 +95,8 @@ def test_summary_agrees_with_history(dataset):
         d = h[f"deformation_{member}_m"]
         assert result.members.loc[member, "max_deformation_m"] == d.max()
         assert result.members.loc[member, "energy_fraction"] == h[f"work_{member}_J"].iloc[-1] / result.e0_j
-        reached = h.loc[d >= result.design.member(member).crush_length_m, "t_s"]
+        reach = d.abs() if result.design.member(member).two_way else d
+        reached = h.loc[reach >= result.design.member(member).crush_length_m, "t_s"]
         consumed = result.members.loc[member, "consumed_ms"]
         if reached.empty:
             assert np.isnan(consumed)
