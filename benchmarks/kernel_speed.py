@@ -9,7 +9,12 @@ step:
   3. the per-design cost of a 10,000-design batch (`lms.simulate_batch`)
      against the same baseline.
 
-Usage: python benchmarks/kernel_speed.py [--designs N] [--repeats R]
+The comparison uses unloading=elastic, bottoming=elastic by default: there RK45 is at its best
+(about 1e4 right-hand-side calls). Under the package default (rigid unloading) the members
+chatter on and off and RK45 needs about 3e6 calls (minutes) in normal mode, which would
+inflate the ratio; pass --unloading rigid to see it.
+
+Usage: python benchmarks/kernel_speed.py [--designs N] [--repeats R] [--unloading U] [--bottoming B]
 """
 import argparse
 import statistics
@@ -36,16 +41,18 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--designs", type=int, default=10_000)
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--unloading", choices=lms.UNLOADING, default="elastic")
+    parser.add_argument("--bottoming", choices=lms.BOTTOMING, default="elastic")
     args = parser.parse_args()
 
-    options = lms.Options()
+    options = lms.Options(unloading=args.unloading, bottoming=args.bottoming)
     design = lms.load_dataset().design("normal")
     print(f"normal mode, {options.t_end_s * 1e3:g} ms at dt = {options.dt_s:g} s ({options.n_steps} steps), "
           f"unloading={options.unloading}, bottoming={options.bottoming}")
 
     start = time.perf_counter()
     lms.simulate(design, lms.Options(t_end_s=options.dt_s))
-    lms.simulate_batch([design], lms.Options(t_end_s=options.dt_s))
+    lms.simulate_batch([design], lms.Options(t_end_s=options.dt_s))  # both kernels: compile or load
     print(f"first call (compile or load from numba's disk cache): {time.perf_counter() - start:.2f} s")
 
     baseline = timed(lambda: simulate_reference(design, options), 1)

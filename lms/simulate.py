@@ -101,9 +101,9 @@ def simulate(design, options=None):
     max_d, consumed, work_end, work_min = (np.empty(nm) for _ in range(4))
     v_min, v_end = np.empty(nf), np.empty(nf)
     e0, contact = design.initial_energy_j, design.contact_loss_j
-    kernel.run(P, mass, rear, front, design.v0_mps, e0, contact, 0, kernel.UNLOADING_CODES[options.unloading],
-               options.sign_velocity_mps, options.dt_s, n, options.record_every, t, x, v, a, d, f, w, z, barrier,
-               scalars, max_d, consumed, work_end, work_min, v_min, v_end)
+    kernel.run_single(P, mass, rear, front, design.v0_mps, e0, contact, 0, kernel.UNLOADING_CODES[options.unloading],
+                      options.sign_velocity_mps, options.dt_s, n, options.record_every, t, x, v, a, d, f, w, z, barrier,
+                      scalars, max_d, consumed, work_end, work_min, v_min, v_end)
     history = history_frame(design, t, x, v, a, d, f, w, z, barrier, e0, contact)
     members = pd.DataFrame(
         {
