@@ -92,8 +92,10 @@ def log_result(result, recording, root):
     root = "/" + root.strip("/")
     times = rr.TimeColumn(TIMELINE, duration=h["t_s"].to_numpy())
 
+    mode = root.strip("/")
+
     def series(path, values, label, color):
-        recording.log(path, rr.SeriesLines(colors=[palette.rgb(color)], names=[label]), static=True)
+        recording.log(path, rr.SeriesLines(colors=[palette.rgb(color)], names=[f"{label} ({mode})"]), static=True)
         recording.send_columns(path, indexes=[times], columns=rr.Scalars.columns(scalars=np.asarray(values, float)))
 
     for i, mass in enumerate(design.masses):
@@ -158,8 +160,10 @@ def _log_schematic(result, recording, root, times):
             strips[:, j, 1, 1] = front[:, 1] + dy
     zones = np.stack([h[f"zone_{m.id}"].to_numpy() for m in design.members], axis=1)
     colors = np.array([palette.rgb(palette.ZONE_COLORS[int(z)]) for z in range(5)], dtype=np.uint8)[zones.reshape(-1)]
+    # member names stay off the drawing (they would cover it); the crush views name them
     recording.log(f"{root}/schematic/members", rr.LineStrips2D.from_fields(
-        labels=[m.name for m in design.members], radii=[0.012] * len(design.members)), static=True)
+        labels=[m.name for m in design.members], show_labels=False, radii=[0.015] * len(design.members)),
+        static=True)
     recording.send_columns(f"{root}/schematic/members", indexes=[times],
                            columns=rr.LineStrips2D.columns(strips=list(strips.reshape(-1, 2, 2)), colors=colors)
                            .partition([len(design.members)] * n))
@@ -186,7 +190,12 @@ def blueprint(results):
     def member_paths(leaf):
         return [f"{root}/members/{m.id}/{leaf}" for root in roots for m in design.members]
 
-    schematics = [rrb.Spatial2DView(origin=f"{root}/schematic", name=f"{root.strip('/')}: schematic") for root in roots]
+    positions = layout(design)
+    left = min(x for x, _ in positions.values()) - 0.4
+    half_height = max(abs(y) for _, y in positions.values()) + 0.5
+    bounds = rrb.VisualBounds2D(x_range=[left, 0.3], y_range=[-half_height, half_height])
+    schematics = [rrb.Spatial2DView(origin=f"{root}/schematic", name=f"{root.strip('/')}: schematic "
+                                    "(members coloured by load zone)", visual_bounds=bounds) for root in roots]
     series = rrb.Tabs(
         rrb.TimeSeriesView(name="Displacement [m]", contents=mass_paths("displacement")),
         rrb.TimeSeriesView(name="Velocity [m/s]", contents=mass_paths("velocity")),
