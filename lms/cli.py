@@ -3,12 +3,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 from .dataset import PAPER_DATASET, DatasetError, load_dataset
+from .files import write_atomic
 from .options import BOTTOMING, UNLOADING, Options
 
 
@@ -70,7 +69,7 @@ def _run(args):
     design = dataset.design(args.mode, gamma=args.gamma, v0_mps=args.v0)
     result = simulate(design, options)
     if args.history:
-        _write_atomic(Path(args.history), lambda path: result.history.to_csv(path, index=False))
+        write_atomic(Path(args.history), lambda path: result.history.to_csv(path, index=False))
     if args.rerun:
         from . import timeline
 
@@ -86,19 +85,6 @@ def _view(args):
     from . import timeline
 
     return timeline.view(args.recording, web=args.web)
-
-
-def _write_atomic(path, write):
-    """Write via a temporary file in the same folder, so no partial file is left."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 if __name__ == "__main__":

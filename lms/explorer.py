@@ -21,6 +21,7 @@ from matplotlib.figure import Figure
 
 from . import palette
 from .dataset import PAPER_DATASET, load_dataset
+from .files import write_atomic
 from .kernel import G
 from .options import BOTTOMING, UNLOADING, Options
 from .plots import energy_layers
@@ -313,33 +314,23 @@ class Explorer:
         design = self.design()  # refuse to export values the model rejects
         self._lambdas[self.mode.value] = {k: c.value for k, c in self.lambdas.items()}
         folder = Path(folder)
-        folder.mkdir(parents=True, exist_ok=True)
+        tables = {
+            "masses.csv": [["mass_id", "name", "mass_kg", "at_barrier"]]
+            + [[m.id, m.name, repr(float(m.mass_kg)), "true" if m.at_barrier else "false"] for m in design.masses],
+            "energy_indices.csv": [["mode", "member_id", "lambda"]]
+            + [[mode, m.id, repr(float(self._lambdas[mode][m.id]))] for mode in self.dataset.modes for m in design.members],
+            "impact.csv": [["v0_mps", "gamma"], [repr(float(design.v0_mps)), repr(float(design.gamma))]],
+        }
+        for name, rows in tables.items():
+            write_atomic(folder / name, lambda tmp, rows=rows: _write_rows(tmp, rows))
         for name in ("members.csv", "crush_properties.csv", "criteria.csv"):
-            shutil.copyfile(self.dataset_folder / name, folder / name)
-        with open(folder / "masses.csv", "w", newline="") as handle:
-            writer = csv.writer(handle)
-            writer.writerow(["mass_id", "name", "mass_kg", "at_barrier"])
-            for m in design.masses:
-                writer.writerow([m.id, m.name, repr(float(m.mass_kg)), "true" if m.at_barrier else "false"])
-        with open(folder / "energy_indices.csv", "w", newline="") as handle:
-            writer = csv.writer(handle)
-            writer.writerow(["mode", "member_id", "lambda"])
-            for mode in self.dataset.modes:
-                for m in design.members:
-                    writer.writerow([mode, m.id, repr(float(self._lambdas[mode][m.id]))])
-        with open(folder / "impact.csv", "w", newline="") as handle:
-            writer = csv.writer(handle)
-            writer.writerow(["v0_mps", "gamma"])
-            writer.writerow([repr(float(design.v0_mps)), repr(float(design.gamma))])
+            write_atomic(folder / name, lambda tmp, name=name: shutil.copyfile(self.dataset_folder / name, tmp))
         return folder
 
     def export_history(self, folder):
         """Write the current result's history as ``<folder>/history-<mode>.csv``."""
-        folder = Path(folder)
-        folder.mkdir(parents=True, exist_ok=True)
-        path = folder / f"history-{self.result.design.mode}.csv"
-        self.result.history.to_csv(path, index=False)
-        return path
+        path = Path(folder) / f"history-{self.result.design.mode}.csv"
+        return write_atomic(path, lambda tmp: self.result.history.to_csv(tmp, index=False))
 
     # -- layout -------------------------------------------------------------------
     def _layout(self):
@@ -355,3 +346,8 @@ class Explorer:
         ], layout=w.Layout(width="490px", min_width="490px"))
         readouts = w.VBox([*self.readouts.values(), self.status])
         return w.VBox([title, w.HBox([controls, w.VBox([readouts, self.image], layout=w.Layout(width="100%"))])])
+
+
+def _write_rows(path, rows):
+    with open(path, "w", newline="") as handle:
+        csv.writer(handle).writerows(rows)

@@ -21,12 +21,12 @@ import os
 import shutil
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from . import palette
+from .files import write_atomic
 from .kernel import G
 
 TIMELINE = "time"
@@ -221,22 +221,16 @@ def save_recording(results, path):
     """
     rr = _rr()
     results = dict(results) if isinstance(results, dict) else {results.design.mode: results}
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
+
+    def write(tmp):
         recording = rr.RecordingStream(APPLICATION_ID, recording_id=f"lms-{'-'.join(results)}")
         recording.save(tmp, default_blueprint=blueprint(results))
         for label, result in results.items():
             log_result(result, recording, label)
         recording.flush()
         recording.disconnect()
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+
+    return write_atomic(path, write)
 
 
 def read_series(path):
