@@ -32,16 +32,40 @@ def _table(header, rows):
     return "\n".join(lines)
 
 
-def claims_rows(evaluation, study):
-    """Rows of the claims table; a failing claim says under which readings it would hold."""
+AMBIGUITIES = {
+    "unloading": "ambiguity 1, how members unload after yield",
+    "bottoming": "ambiguity 2, what a fully compressed member does",
+}
+
+
+def responsible(claim_id, study, options):
+    """Which of the paper's ambiguities a failing claim hinges on, from the variant study.
+
+    Returns a sentence: the readings under which the claim holds and the option that has to
+    change from `options` to get there (or that no reading makes it hold).
+    """
+    holding = [tuple(v.split("/")) for v in study.holds.columns if study.holds.loc[claim_id, v]]
+    if not holding:
+        return "holds under no unloading/bottoming reading: not explained by these ambiguities"
+    names = ", ".join(f"`{u}/{b}`" for u, b in holding)
+    by_bottoming = any(u == options.unloading for u, _ in holding)  # changing bottoming alone suffices
+    by_unloading = any(b == options.bottoming for _, b in holding)
+    if by_bottoming and by_unloading:
+        cause = f"either {AMBIGUITIES['unloading']}, or {AMBIGUITIES['bottoming']}"
+    elif by_bottoming:
+        cause = AMBIGUITIES["bottoming"]
+    elif by_unloading:
+        cause = AMBIGUITIES["unloading"]
+    else:
+        cause = "both ambiguities at once (1, unloading, and 2, bottoming)"
+    return f"holds under {names}: hinges on {cause}"
+
+
+def claims_rows(evaluation, study, options):
+    """Rows of the claims table; a failing claim says which ambiguity it hinges on."""
     rows = []
     for claim_id, c in evaluation.iterrows():
-        if c["holds"]:
-            why = ""
-        else:
-            holding = [v for v in study.holds.columns if study.holds.loc[claim_id, v]]
-            why = ("holds under " + ", ".join(f"`{v}`" for v in holding)) if holding else \
-                "holds under no unloading/bottoming reading"
+        why = "" if c["holds"] else responsible(claim_id, study, options)
         rows.append([c["statement"], c["mode"], _num(c["paper"]), _num(c["ours"]), _num(c["difference"], 3),
                      f"{_interval(c['low'], c['high'])} {c['unit']}", "yes" if c["holds"] else "**no**", why])
     return rows
@@ -81,7 +105,7 @@ def build(results, options, evaluation, study, sensitivity, figures):
 
     out.append("## Claims\n")
     out.append(_table(["claim", "mode", "paper", "ours", "ours − paper", "accepted", "holds", "if not, why"],
-                      claims_rows(evaluation, study)) + "\n")
+                      claims_rows(evaluation, study, options)) + "\n")
     failing = evaluation[~evaluation["holds"]]
     never = [cid for cid in failing.index if not study.holds.loc[cid].any()]
     out.append(f"{len(failing)} claims fail under the chosen options; {len(never)} of them fail under every one of "

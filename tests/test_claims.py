@@ -92,3 +92,24 @@ def test_sensitivity_covers_step_and_gamma(dataset):
     peak = table[(table["parameter"] == "gamma") & (table["value"] == 1.0) & (table["mode"] == "normal")]
     assert peak["peak_body_decel_g"].iloc[0] == lms.simulate(
         dataset.design("normal"), lms.Options(t_end_s=0.05)).peak_body_decel_g
+
+
+def test_report_names_the_responsible_ambiguity(dataset, paper_claims, variant):
+    from lms import report
+
+    options = lms.Options()
+    evaluation = variant.evaluations[(options.unloading, options.bottoming)]
+    for claim_id, c in evaluation[~evaluation["holds"]].iterrows():
+        text = report.responsible(claim_id, variant, options)
+        holding = variant.holds.loc[claim_id]
+        if not holding.any():
+            assert text.startswith("holds under no")
+        else:
+            assert "hinges on" in text and "ambiguit" in text
+            for name in holding[holding].index:
+                assert f"`{name}`" in text
+    # a claim that only another bottoming law satisfies is put on ambiguity 2
+    only_bottoming = [cid for cid in evaluation.index if not evaluation.loc[cid, "holds"]
+                      and variant.holds.loc[cid, f"{options.unloading}/hold"]]
+    for cid in only_bottoming:
+        assert "ambiguity 2" in report.responsible(cid, variant, options)
