@@ -66,7 +66,7 @@ def build(out, options, log=print, steps=None):
     `steps` overrides the notebook runs (default `runs(options)`).
     """
     import lms
-    from lms import claims, plots, report, study
+    from lms import claims, report, study
 
     out = Path(out).resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
