@@ -37,6 +37,21 @@ def build_parser():
     run.add_argument("--history", metavar="FILE.csv", help="write the time history as CSV")
     run.add_argument("--rerun", metavar="FILE.rrd", help="save a Rerun recording of the run (no viewer needed)")
     run.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    search = commands.add_parser("search", help="search energy indices by differential evolution (the paper's "
+                                 "future work)")
+    search.add_argument("--dataset", default=str(PAPER_DATASET), help="dataset folder (default: the paper's)")
+    search.add_argument("--mode", required=True, help="structural mode to search")
+    search.add_argument("--members", help="comma-separated member ids to search (default: all)")
+    search.add_argument("--unloading", choices=UNLOADING, default=defaults.unloading)
+    search.add_argument("--bottoming", choices=BOTTOMING, default=defaults.bottoming)
+    search.add_argument("--t-end", type=float, default=defaults.t_end_s, help="crash duration [s]")
+    search.add_argument("--ke-end-max", type=float, default=0.01, help="largest kinetic energy left, share of E0")
+    search.add_argument("--lambda-sum-tolerance", type=float, default=0.02, help="allowed |sum(lambda) - 1|")
+    search.add_argument("--popsize", type=int, default=10)
+    search.add_argument("--maxiter", type=int, default=30, help="generations")
+    search.add_argument("--seed", type=int, default=0)
+    search.add_argument("--out", metavar="FOLDER", help="write the best design as a dataset folder")
+    search.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     view = commands.add_parser("view", help="open a Rerun recording in the Rerun viewer")
     view.add_argument("recording", metavar="FILE.rrd")
     view.add_argument("--web", action="store_true", help="serve the web viewer to a browser instead of a native window")
@@ -47,7 +62,7 @@ def main(argv=None):
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return _view(args) if args.command == "view" else _run(args)
+        return {"view": _view, "search": _search, "run": _run}[args.command](args)
     except (DatasetError, ValueError, KeyError, FileNotFoundError, RuntimeError) as error:
         text = error.args[0] if isinstance(error, KeyError) and error.args else str(error)
         if isinstance(error, DatasetError):
@@ -78,6 +93,44 @@ def _run(args):
         print(json.dumps(result.summary()))
     else:
         print(result.summary_table())
+    return 0
+
+
+def _search(args):
+    from .dataset import write_dataset
+    from .search import search_energy_indices
+
+    options = Options(unloading=args.unloading, bottoming=args.bottoming, t_end_s=args.t_end)
+    dataset = load_dataset(args.dataset)
+    design = dataset.design(args.mode)
+    members = None if not args.members else [m.strip() for m in args.members.split(",") if m.strip()]
+
+    def progress(generation, best, evaluations):
+        print(f"generation {generation:3d}/{args.maxiter}: best J = {best:.4f} ({evaluations} designs simulated)",
+              file=sys.stderr, flush=True)
+
+    found = search_energy_indices(design, options, members=members, ke_end_max=args.ke_end_max,
+                                  lambda_sum_tolerance=args.lambda_sum_tolerance, popsize=args.popsize,
+                                  maxiter=args.maxiter, seed=args.seed, progress=progress)
+    if args.out:
+        indices = {args.mode: {m.id: m.energy_index for m in found.design.members}}
+        write_dataset(args.out, dataset, energy_indices=indices)
+    summary = {"mode": args.mode, "objective": found.objective, "start_objective": found.start_objective,
+               "evaluations": found.evaluations, "satisfied": found.satisfied,
+               "energy_indices": {m.id: m.energy_index for m in found.design.members},
+               "result": found.result.summary()}
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"searched λ ({args.mode}): J {found.start_objective:.4f} -> {found.objective:.4f} "
+              f"after {found.evaluations} designs")
+        for goal, ok in found.satisfied.items():
+            print(f"  {goal:<34} {'met' if ok else 'NOT met'}")
+        for member in found.design.members:
+            print(f"  λ {member.id:<20} {design.member(member.id).energy_index:7.3f} -> {member.energy_index:7.3f}")
+        print(found.result.summary_table())
+        if args.out:
+            print(f"wrote dataset {args.out}")
     return 0
 
 

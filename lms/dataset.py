@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import csv
 import math
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -246,6 +247,53 @@ def load_dataset(folder=PAPER_DATASET):
     if problems:
         raise DatasetError(folder, problems)
     return Dataset(str(folder), tuple(masses), tuple(members), crush, indices, v0, gamma, criteria)
+
+
+def write_dataset(folder, dataset, *, masses=None, energy_indices=None, v0_mps=None, gamma=None):
+    """Write a dataset folder from `dataset` with some tables replaced.
+
+    Parameters
+    ----------
+    folder : str or Path
+        Output folder; each file is written atomically.
+    dataset : Dataset
+        Source of every table not replaced (members, crush properties, criteria).
+    masses : sequence of lms.Mass, optional
+    energy_indices : dict, optional
+        ``{mode: {member_id: lambda}}``; modes not given keep the dataset's.
+    v0_mps, gamma : float, optional
+
+    Returns
+    -------
+    Path
+    """
+    from .files import write_atomic
+
+    folder = Path(folder)
+    source = Path(dataset.folder)
+    masses = masses if masses is not None else [Mass(m["mass_id"], m["name"], m["mass_kg"], m["at_barrier"])
+                                                 for m in dataset.masses]
+    indices = {mode: dict(values) for mode, values in dataset.energy_indices.items()}
+    indices.update(energy_indices or {})
+    tables = {
+        "masses.csv": [["mass_id", "name", "mass_kg", "at_barrier"]]
+        + [[m.id, m.name, repr(float(m.mass_kg)), "true" if m.at_barrier else "false"] for m in masses],
+        "energy_indices.csv": [["mode", "member_id", "lambda"]]
+        + [[mode, member["member_id"], repr(float(indices[mode][member["member_id"]]))]
+           for mode in dataset.modes for member in dataset.members],
+        "impact.csv": [["v0_mps", "gamma"], [repr(float(dataset.v0_mps if v0_mps is None else v0_mps)),
+                                             repr(float(dataset.gamma if gamma is None else gamma))]],
+    }
+    for name, rows in tables.items():
+        write_atomic(folder / name, lambda tmp, rows=rows: _write_rows(tmp, rows))
+    for name in ("members.csv", "crush_properties.csv", "criteria.csv"):
+        write_atomic(folder / name, lambda tmp, name=name: shutil.copyfile(source / name, tmp))
+    return folder
+
+
+def _write_rows(path, rows):
+    with open(path, "w", newline="", encoding="utf-8") as handle:
+        csv.writer(handle).writerows(rows)
 
 
 def _any_finite(value):

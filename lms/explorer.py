@@ -8,9 +8,7 @@ rejects (a mass of zero, say) show a warning in the widget and keep the last goo
 from __future__ import annotations
 
 import contextlib
-import csv
 import io
-import shutil
 from pathlib import Path
 
 import ipywidgets as w
@@ -20,7 +18,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from . import palette
-from .dataset import PAPER_DATASET, load_dataset
+from .dataset import PAPER_DATASET, load_dataset, write_dataset
 from .files import write_atomic
 from .kernel import G
 from .options import BOTTOMING, UNLOADING, Options
@@ -313,19 +311,8 @@ class Explorer:
         """Write the current parameters as a dataset folder that `lms.load_dataset` accepts."""
         design = self.design()  # refuse to export values the model rejects
         self._lambdas[self.mode.value] = {k: c.value for k, c in self.lambdas.items()}
-        folder = Path(folder)
-        tables = {
-            "masses.csv": [["mass_id", "name", "mass_kg", "at_barrier"]]
-            + [[m.id, m.name, repr(float(m.mass_kg)), "true" if m.at_barrier else "false"] for m in design.masses],
-            "energy_indices.csv": [["mode", "member_id", "lambda"]]
-            + [[mode, m.id, repr(float(self._lambdas[mode][m.id]))] for mode in self.dataset.modes for m in design.members],
-            "impact.csv": [["v0_mps", "gamma"], [repr(float(design.v0_mps)), repr(float(design.gamma))]],
-        }
-        for name, rows in tables.items():
-            write_atomic(folder / name, lambda tmp, rows=rows: _write_rows(tmp, rows))
-        for name in ("members.csv", "crush_properties.csv", "criteria.csv"):
-            write_atomic(folder / name, lambda tmp, name=name: shutil.copyfile(self.dataset_folder / name, tmp))
-        return folder
+        return write_dataset(folder, self.dataset, masses=design.masses, energy_indices=self._lambdas,
+                             v0_mps=design.v0_mps, gamma=design.gamma)
 
     def export_history(self, folder):
         """Write the current result's history as ``<folder>/history-<mode>.csv``."""
@@ -347,7 +334,3 @@ class Explorer:
         readouts = w.VBox([*self.readouts.values(), self.status])
         return w.VBox([title, w.HBox([controls, w.VBox([readouts, self.image], layout=w.Layout(width="100%"))])])
 
-
-def _write_rows(path, rows):
-    with open(path, "w", newline="") as handle:
-        csv.writer(handle).writerows(rows)
