@@ -66,7 +66,9 @@ def serve_explorer(timeout_s=90):
         server = subprocess.Popen(
             [sys.executable, "-m", "voila", str(ROOT / "notebooks" / "explorer.ipynb"), f"--port={port}",
              "--no-browser", "--Voila.ip=127.0.0.1", "--Voila.port_retries=0"],
-            stdout=log, stderr=subprocess.STDOUT, cwd=folder)
+            stdout=log, stderr=subprocess.STDOUT, cwd=folder,
+            # the kernel imports this checkout's lms, whatever else is installed
+            env={**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep)})
         url = f"http://127.0.0.1:{port}/"
         try:
             deadline = time.monotonic() + timeout_s
