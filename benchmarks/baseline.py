@@ -11,6 +11,8 @@ independent cross-check and is not tuned for speed.
 """
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from scipy.integrate import solve_ivp
 
@@ -21,7 +23,12 @@ G = 9.80665
 
 
 def simulate_baseline(design, options, *, rtol=1e-6, max_step_s=1e-4):
-    """Integrate a design with RK45; returns (peak body deceleration [g], number of RHS calls)."""
+    """Integrate a design with RK45.
+
+    Returns
+    -------
+    (peak body deceleration [g], number of RHS calls, time of the solve_ivp call alone [s])
+    """
     P = member_table(design, options)
     free, rear, front = design.topology()
     mass = np.array([design.masses[i].mass_kg for i in free])
@@ -41,57 +48,60 @@ def simulate_baseline(design, options, *, rtol=1e-6, max_step_s=1e-4):
     unloading = options.unloading
     inv_vs = 1.0 / options.sign_velocity_mps
     prandtl = options.two_way == "prandtl"
+    k_safe = np.where(k > 0, k, 1.0)
 
-    def envelope(d):
-        e = np.where(d <= ds, np.where(d <= dp, k * d, fp + z2 * (d - dp)), np.where(d <= L, fs, fb + kb * (d - L)))
-        return np.where(d > 0.0, e, 0.0)
+    # Every envelope and slope a step needs, evaluated in one pass over the members stacked four
+    # times: [d, largest d, and the two arguments of the two-way bounds].
+    def tile(a):
+        return np.tile(a, 4)
 
-    def slope(d):
-        s = np.where(d <= ds, np.where(d <= dp, k, z2), np.where(d <= L, 0.0, kb))
-        return np.where(d > 0.0, s, 0.0)
+    dp4, ds4, L4, fp4, fs4, k4, fb4, kb4, z24 = (tile(a) for a in (dp, ds, L, fp, fs, k, fb, kb, z2))
 
-    def bound(x):
-        return np.where(x > L, yb, np.where(x > 0.0, envelope(np.maximum(x, 0.0)), 0.0))
-
-    def spring(d):
-        return np.sign(d) * ks * np.maximum(np.abs(d) - L, 0.0)
+    def envelope_and_slope(X):
+        low, mid, inside, pos = X <= dp4, X <= ds4, X <= L4, X > 0.0
+        env = np.where(mid, np.where(low, k4 * X, fp4 + z24 * (X - dp4)), np.where(inside, fs4, fb4 + kb4 * (X - L4)))
+        slp = np.where(mid, np.where(low, k4, z24), np.where(inside, 0.0, kb4))
+        return np.where(pos, env, 0.0), np.where(pos, slp, 0.0)
 
     calls = [0]
 
     def rhs(t, y):
         calls[0] += 1
-        x, v, dmax, fstate, zc, zt = y[:nf], y[nf:2 * nf], y[2 * nf:2 * nf + nm], y[2 * nf + nm:2 * nf + 2 * nm], \
-            y[2 * nf + 2 * nm:2 * nf + 3 * nm], y[2 * nf + 3 * nm:]
+        x, v = y[:nf], y[nf:2 * nf]
+        dmax, fstate, zc, zt = (y[2 * nf + i * nm:2 * nf + (i + 1) * nm] for i in range(4))
         d = B @ x - c
         rate = B @ v
-        env = envelope(d)
         reach = np.where(stack, np.minimum(dmax, L), dmax)
+        a, b = (d - zt, zc - d) if prandtl else (d, -d)
+        E, S = envelope_and_slope(np.concatenate([d, reach, a, b]))
+        env, env_reach, env_a, env_b = E[:nm], E[nm:2 * nm], E[2 * nm:3 * nm], E[3 * nm:]
+        slope_a, slope_b = S[2 * nm:3 * nm], S[3 * nm:]
         if unloading == "paper-sign":
             one = np.where(d <= dp, np.maximum(k * d, 0.0),
                            np.where(d > L, np.maximum(env, 0.0), np.clip(rate * inv_vs, -1.0, 1.0) * env))
         elif unloading == "elastic":
             ku = np.where(reach <= L, k, kub)
-            one = np.where(d >= reach, env, np.maximum(0.0, envelope(reach) - ku * (reach - d)))
+            one = np.where(d >= reach, env, np.maximum(0.0, env_reach - ku * (reach - d)))
         else:
             one = np.where(d >= reach, env, np.where(reach <= dp, np.maximum(k * d, 0.0), 0.0))
         one = np.where(stack & (d > L), fb + kb * (d - L), one)
         if prandtl:
-            upper, lower = bound(d - zt), -bound(zc - d)
+            upper, lower = np.where(a > L, yb, env_a), -np.where(b > L, yb, env_b)
             fpart = np.clip(fstate, lower, upper)
-            up_rate = np.where((d - zt > 0) & (d - zt <= L), slope(d - zt), 0.0) * rate
-            lo_rate = np.where((zc - d > 0) & (zc - d <= L), slope(zc - d), 0.0) * rate
-            force_two = fpart + spring(d)
+            up_rate = np.where(a <= L, slope_a, 0.0) * rate
+            lo_rate = np.where(b <= L, slope_b, 0.0) * rate
+            force_two = fpart + np.sign(d) * ks * np.maximum(np.abs(d) - L, 0.0)
             elastic = k * rate
         else:
-            upper, lower = np.where(d > 0, env, 0.0), np.where(d < 0, -envelope(-d), 0.0)
+            upper, lower = env_a, -env_b
             fpart = np.clip(fstate, lower, upper)
-            up_rate, lo_rate = np.where(d > 0, slope(d), 0.0) * rate, np.where(d < 0, slope(-d), 0.0) * rate
+            up_rate, lo_rate = slope_a * rate, slope_b * rate
             force_two = fpart
             elastic = np.where(np.abs(d) <= L, k, kub) * rate
         on_upper = (fpart >= upper) & (elastic > up_rate)
         on_lower = (fpart <= lower) & (elastic < lo_rate)
         f_rate = np.where(on_upper, up_rate, np.where(on_lower, lo_rate, elastic))
-        set_rate = rate - f_rate / np.where(k > 0, k, 1.0)
+        set_rate = rate - f_rate / k_safe
         force = np.where(two, force_two, one)
         acc = -(Bt_over_m @ force)
         growing = np.where((d >= dmax) & (rate > 0), rate, 0.0)
@@ -100,9 +110,12 @@ def simulate_baseline(design, options, *, rtol=1e-6, max_step_s=1e-4):
                                np.where(two & on_lower & prandtl, set_rate, 0.0)])
 
     y0 = np.concatenate([np.zeros(nf), np.full(nf, design.v0_mps), -c, np.zeros(3 * nm)])
+    start = time.perf_counter()
     solution = solve_ivp(rhs, (0.0, options.t_end_s), y0, method="RK45", rtol=rtol, max_step=max_step_s)
+    seconds = time.perf_counter() - start
     if not solution.success:
         raise RuntimeError(f"solve_ivp failed: {solution.message}")
     n_calls = calls[0]
+    # the peak is read afterwards, outside the timed integration
     peak = max(-rhs(t, y)[nf] / G for t, y in zip(solution.t, solution.y.T))  # body: the first moving mass
-    return peak, n_calls
+    return peak, n_calls, seconds

@@ -71,9 +71,8 @@ def main():
     times = {"baseline": [], "single": [], "history": [], "batch": []}
     calls = peak = None
     for k in range(args.rounds):
-        start = time.perf_counter()
-        peak, calls = simulate_baseline(design, options)
-        times["baseline"].append(time.perf_counter() - start)
+        peak, calls, seconds = simulate_baseline(design, options)
+        times["baseline"].append(seconds)
         times["single"].append(min(clock(lambda: lms.simulate(design, options).peak_body_decel_g) for _ in range(20)))
         times["history"].append(min(clock(lambda: lms.simulate(design, options).history) for _ in range(20)))
         times["batch"].append(clock(lambda: lms.simulate_batch(designs, options)) / len(designs))
