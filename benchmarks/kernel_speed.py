@@ -73,15 +73,18 @@ def main():
     for k in range(args.rounds):
         peak, calls, seconds = simulate_baseline(design, options)
         times["baseline"].append(seconds)
-        times["single"].append(min(clock(lambda: lms.simulate(design, options).peak_body_decel_g) for _ in range(20)))
-        times["history"].append(min(clock(lambda: lms.simulate(design, options).history) for _ in range(20)))
+        # the median of a round's calls, as the baseline's one call is a typical one, not its best
+        times["single"].append(statistics.median(clock(lambda: lms.simulate(design, options).peak_body_decel_g)
+                                                 for _ in range(20)))
+        times["history"].append(statistics.median(clock(lambda: lms.simulate(design, options).history)
+                                                  for _ in range(20)))
         times["batch"].append(clock(lambda: lms.simulate_batch(designs, options)) / len(designs))
         print(f"  round {k + 1}: baseline {times['baseline'][-1]:.3f} s, simulate {times['single'][-1] * 1e3:.3f} ms, "
               f"with history {times['history'][-1] * 1e3:.3f} ms, batch {times['batch'][-1] * 1e6:.0f} us/design")
     median = {name: statistics.median(values) for name, values in times.items()}
     kern = lms.simulate(design, options).peak_body_decel_g
-    print(f"baseline solve_ivp RK45 (vectorised numpy RHS): {median['baseline'] * 1e3:.1f} ms, {calls} RHS calls, "
-          f"peak {peak:.3f} g (kernel {kern:.3f} g)")
+    print(f"baseline solve_ivp RK45 (vectorised numpy RHS): {median['baseline'] * 1e3:.1f} ms, {calls} RHS calls "
+          f"({median['baseline'] / calls * 1e6:.0f} us a call, solver included), peak {peak:.3f} g (kernel {kern:.3f} g)")
     rows = [("single", "lms.simulate, summary only"), ("history", "lms.simulate, history frame read"),
             ("batch", f"lms.simulate_batch of {len(designs)}, per design")]
     for key, text in rows:
@@ -100,8 +103,8 @@ def main():
     print("cost against steps (one run, summary only):")
     for t_end in (0.05, 0.1, 0.15, 0.3):
         o = dataclasses.replace(options, t_end_s=t_end)
-        best = min(clock(lambda: lms.simulate(design, o)) for _ in range(10))
-        print(f"  {o.n_steps:6d} steps: {best * 1e3:7.3f} ms = {best / o.n_steps * 1e9:5.0f} ns a step")
+        typical = statistics.median(clock(lambda: lms.simulate(design, o)) for _ in range(10))
+        print(f"  {o.n_steps:6d} steps: {typical * 1e3:7.3f} ms = {typical / o.n_steps * 1e9:5.0f} ns a step")
     print("cost against designs (a batch, set-up included):")
     for n in (500, 1000, 2000, 4000):
         elapsed = clock(lambda: lms.simulate_batch(big[:n], options))

@@ -51,7 +51,7 @@ fitted: the members' lambda (as shares summing to 1), gamma in [0.25, 4], the cr
   [0.05, 1.5] m; masses: the test mass split 75/17/7/1 % (body/engine/suspension/bumper, the
   paper's Table 3: 750/170/70/10 of 1000 kg); V0: the test's impact speed"""
 FIT_POPSIZE = 8
-FIT_MAXITER = 60
+FIT_MAXITER = 150
 
 
 class CliError(Exception):
@@ -108,6 +108,12 @@ def _integer_at_least(low):
     return rule
 
 
+def _integer_between(low, high):
+    def rule(value):
+        return None if low <= value <= high else f"an integer from {low} to {high:,}"
+    return rule
+
+
 RUN_NUMBERS = {
     "stiff_factor": ("--stiff-factor", float, _at_least_one, ""),
     "stack_stiffness": ("--stack-stiffness", float, _design.positive, "[N/m]"),
@@ -133,6 +139,12 @@ FIT_NUMBERS = {
     "popsize": ("--popsize", int, _integer_at_least(1), ""),
     "maxiter": ("--maxiter", int, _integer_at_least(1), ""),
     "seed": ("--seed", int, _integer_at_least(0), ""),
+}
+MAX_SWEEP_DESIGNS = 100_000_000  # their samples alone fill gigabytes beyond this
+SWEEP_NUMBERS = {
+    "n": ("--n", int, _integer_between(1, MAX_SWEEP_DESIGNS), ""),
+    "seed": ("--seed", int, _integer_at_least(0), ""),
+    "chunk": ("--chunk", int, _integer_at_least(1), ""),
 }
 # A run larger than this would need gigabytes or hours: refused up front, naming the options.
 MAX_STEPS = 100_000_000
@@ -241,11 +253,11 @@ def build_parser():
     search.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     sweep = commands.add_parser("sweep", help="sample a design space and simulate it into Parquet (resumable)")
     sweep.add_argument("space", metavar="SPACE", help="design-space TOML file (see data/spaces/README.md)")
-    sweep.add_argument("--n", type=int, default=None, help="designs (factorial: the grid's size, or omit)")
+    sweep.add_argument("--n", default=None, help="designs (factorial: the grid's size, or omit)")
     sweep.add_argument("--out", required=True, metavar="RESULTS.parquet", help="Parquet dataset folder to write")
     sweep.add_argument("--sampler", choices=("sobol", "lhs", "factorial"), default="sobol")
-    sweep.add_argument("--seed", type=int, default=0)
-    sweep.add_argument("--chunk", type=int, default=None, help="designs per chunk (default: sized to the crash)")
+    sweep.add_argument("--seed", default=0)
+    sweep.add_argument("--chunk", default=None, help="designs per chunk (default: sized to the crash)")
     sweep.add_argument("--scheduler", metavar="ADDRESS", default=None,
                        help="Dask scheduler address, or 'local' for a LocalCluster (default: this process, all cores)")
     sweep.add_argument("--quiet", action="store_true", help="no progress line on stderr")
@@ -299,10 +311,21 @@ def _wrote(path):
     print(f"wrote {path}", file=sys.stderr, flush=True)
 
 
-def _check_step(design, options):
-    """The run's size and the explicit laws' step limit, named by CLI option."""
-    from .simulate import step_limits
+def _check_step(design, options, automatic=None):
+    """The run's size and the explicit laws' step limit, named by CLI option.
 
+    `automatic`: where the step was chosen from the design's laws (no --dt), what set the design
+    (the dataset folder and the options given), so that a too fine step is blamed on them.
+    """
+    from .simulate import step_limits, stiffest_member
+
+    if automatic is not None and options.n_steps > MAX_STEPS:
+        member, slope, joined = stiffest_member(design, options)
+        masses = ", ".join(f"{mass} {kg:g} kg" for mass, kg in joined.items())
+        raise CliError(f"{automatic}: the largest stable step is {options.dt_s:.3g} s, {options.n_steps:,} steps for "
+                       f"--t-end = {options.t_end_s:g}: expected at most {MAX_STEPS:,} steps (member {member!r} is "
+                       f"tuned to {slope:.3g} N/m between {masses}: check masses.csv and members.csv, "
+                       "whose masses and energy indices set it)")
     if options.n_steps > MAX_STEPS or options.n_steps // options.record_every > MAX_HISTORY_ROWS:
         raise CliError(f"--t-end = {options.t_end_s:g} at --dt = {options.dt_s:g} (every {options.record_every}-th "
                        f"step kept): expected at most {MAX_STEPS:,} steps and {MAX_HISTORY_ROWS:,} history rows")
@@ -348,7 +371,11 @@ def _run(args):
         from .simulate import at_its_step
 
         options = at_its_step(design, options)
-    _check_step(design, options)
+        given = [flag for flag, value in (("--gamma", args.gamma), ("--v0", args.v0)) if value is not None]
+        automatic = f"dataset {args.dataset}, mode {args.mode}" + "".join(f", {flag}" for flag in given)
+    else:
+        automatic = None
+    _check_step(design, options, automatic)
     with np.errstate(all="ignore"), warnings.catch_warnings():  # a diverging run is refused below, in one line
         warnings.simplefilter("ignore", RuntimeWarning)
         result = simulate(design, options)
@@ -422,8 +449,10 @@ def _search(args):
 def _sweep(args):
     from .sweep import SpaceError, load_space, run_sweep
 
+    _numbers(args, SWEEP_NUMBERS)
     if args.n is None and args.sampler != "factorial":
-        raise ValueError(f"--n is required with --sampler {args.sampler}")
+        raise CliError(f"--n is required with --sampler {args.sampler}")
+    _outputs([("--out", args.out, True)])
     try:
         space = load_space(args.space)
     except SpaceError as error:

@@ -76,8 +76,7 @@ def step_limits(design, options, tuning=None, table=None):
     # velocity Verlet is stable for omega dt < 2; ask for half of that on the stiffest member's lightest
     # reduced mass, its elastic or bottoming slope whichever is steeper (the stack has its own limit)
     P = member_table(design, options, tuning) if table is None else table
-    slope = np.where(P[:, layout.STACK] > 0.0, P[:, layout.K], np.maximum.reduce([P[:, layout.K], P[:, layout.KB],
-                                                                                    P[:, layout.KUB]]))
+    slope = _verlet_slopes(P)
     omega = np.sqrt(np.max(slope * inverse)) if len(inverse) else 0.0
     limits["the stiffest member"] = float(1.0 / omega) if omega > 0.0 else float("inf")
     if options.bottoming == "stack":
@@ -93,6 +92,23 @@ def step_limits(design, options, tuning=None, table=None):
                 limit = min(limit, options.sign_velocity_mps / (inverse[j] * force))
         limits["unloading='paper-sign'"] = float(limit)
     return limits
+
+
+def _verlet_slopes(P):
+    """Each member's steepest slope [N/m] for Verlet's limit (a stack has its own limit)."""
+    return np.where(P[:, layout.STACK] > 0.0, P[:, layout.K],
+                    np.maximum.reduce([P[:, layout.K], P[:, layout.KB], P[:, layout.KUB]]))
+
+
+def stiffest_member(design, options):
+    """The member that sets Verlet's step limit: (member id, its slope [N/m], masses it joins [kg])."""
+    free, rear, front = design.topology()
+    m = [design.masses[i].mass_kg for i in free]
+    inverse = np.array([(1.0 / m[r] if r >= 0 else 0.0) + (1.0 / m[f] if f >= 0 else 0.0) for r, f in zip(rear, front)])
+    slope = _verlet_slopes(member_table(design, options, tune(design)))
+    j = int(np.argmax(slope * inverse))
+    joined = {design.masses[free[i]].id: m[i] for i in (rear[j], front[j]) if i >= 0}
+    return design.members[j].id, float(slope[j]), joined
 
 
 def largest_step(design, options):

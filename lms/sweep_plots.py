@@ -133,16 +133,30 @@ def pareto_plot(feasible, front, x="peak_body_decel_g", y="front_share", color="
                 point_label="search result", ax=None):
     """Designs meeting the constraints (grey), the front (coloured by `color`) and one design (a star)."""
     fig, ax = _axes(ax)
-    ax.scatter(feasible[x], feasible[y], s=4, color="0.75", linewidths=0, label=f"meets the constraints ({len(feasible):,})")
-    art = ax.scatter(front[x], front[y], s=18, c=front[color], cmap="viridis", edgecolors="black", linewidths=0.3,
-                     label=f"Pareto front ({len(front):,})")
+
+    # drawn as the front is computed: to 1e-9, so that rounding noise of the energy sums
+    # (a front share of ±1e-16) is not drawn as a spread
+    def shown(values):
+        return np.round(np.asarray(values, dtype=float), 9) + 0.0  # + 0.0: no negative zeros
+
+    ax.scatter(shown(feasible[x]), shown(feasible[y]), s=4, color="0.75", linewidths=0,
+               label=f"meets the constraints ({len(feasible):,})")
+    art = ax.scatter(shown(front[x]), shown(front[y]), s=18, c=front[color], cmap="viridis", edgecolors="black",
+                     linewidths=0.3, label=f"Pareto front ({len(front):,})")
     if len(front):
         fig.colorbar(art, ax=ax, label=_label(color))
     if point is not None:
-        ax.scatter([point[x]], [point[y]], marker="*", s=220, color="crimson", edgecolors="black", linewidths=0.6,
-                   label=point_label, zorder=5)
-    ax.set_xlabel(_label(x))
-    ax.set_ylabel(_label(y))
+        ax.scatter(shown([point[x]]), shown([point[y]]), marker="*", s=220, color="crimson", edgecolors="black",
+                   linewidths=0.6, label=point_label, zorder=5)
+    labels = {}
+    for axis, name in (("x", x), ("y", y)):
+        values = np.concatenate([shown(feasible[name]), shown(front[name])]
+                                + ([shown([point[name]])] if point is not None else []))
+        labels[axis] = _label(name)
+        if values.size and np.ptp(values) == 0.0:  # one value for every design: say so, not a flat cloud
+            labels[axis] += f" = {values[0]:g} for every design shown"
+    ax.set_xlabel(labels["x"])
+    ax.set_ylabel(labels["y"])
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small")
     ax.set_title("Pareto front")

@@ -69,7 +69,7 @@ def runs(options):
     ]
 
 
-CRASH_TEST_BUDGET = {"popsize": 8, "maxiter": 60}  # = lms fit's defaults (a test holds them equal)
+CRASH_TEST_BUDGET = {"popsize": 8, "maxiter": 150}  # = lms fit's defaults (a test holds them equal)
 
 
 def lambda_sensitivity(options):

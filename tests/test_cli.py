@@ -318,3 +318,15 @@ def test_negative_zero_prints_as_zero():
     from lms.result import _fixed
 
     assert _fixed(-1e-9, "8.4f") == "  0.0000" and _fixed(-0.0, ".2f") == "0.00" and _fixed(-0.5, ".1f") == "-0.5"
+
+
+def test_a_step_chosen_from_the_dataset_blames_the_dataset(dataset_copy, capsys):
+    # no --dt: the step comes from the design's laws, so a too fine one names the dataset, the
+    # member that sets it and the masses it joins, never an option the user did not give
+    path = dataset_copy / "masses.csv"
+    path.write_text(path.read_text().replace("body,Body,750", "body,Body,1e30"))
+    assert main(["run", "--mode", "normal", "--dataset", str(dataset_copy), "--json"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--dt" not in err
+    assert f"dataset {dataset_copy}, mode normal: the largest stable step is" in err
+    assert "between body 1e+30 kg" in err and "check masses.csv and members.csv" in err

@@ -146,7 +146,7 @@ def test_bad_input_is_refused_cleanly_or_gives_a_valid_result(changes, chosen):
         assert out == "" and err.startswith("lms: error: "), err
         assert history.read_text() == EARLIER and [p.name for p in history.parent.iterdir()] == ["history.csv"]
         named = [name for _, name, *_ in changes] + list(chosen)
-        assert (any(name in err for name in named) or "--dt = " in err  # a law's step limit: --dt
+        assert (any(name in err for name in named) or ("--dt" in chosen and "--dt = " in err)  # a law's step limit
                 or "the run produced a non-finite value" in err), err
         if "dataset " in err.splitlines()[0]:
             problems = err.splitlines()[1:]

@@ -537,3 +537,30 @@ def test_rounding_noise_in_an_objective_does_not_make_a_design_better():
     assert sweep.meets_constraints(_frame({"peak_body_decel_g": [1.0, 1.0], "front_share": [0.0, 0.0],
                                            "max_crush_ratio": [1.0, 1.01], "body_stop_ms": [1.0, 1.0]})).tolist() == [
         True, False]
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["--n", "1000000000000"], "--n = 1000000000000: expected an integer from 1 to 100,000,000"),
+    (["--n", "0"], "--n = 0: expected an integer from 1"),
+    (["--n", "ten"], "--n = ten: expected an integer from 1"),
+    (["--n", "8", "--chunk", "0"], "--chunk = 0: expected an integer >= 1"),
+    (["--n", "8", "--seed", "-1"], "--seed = -1: expected an integer >= 0"),
+    ([], "--n is required with --sampler sobol"),
+])
+def test_cli_sweep_options_are_named(tmp_path, capsys, argv, message):
+    from lms.cli import main
+
+    out = tmp_path / "s.parquet"
+    assert main(["sweep", str(ROOT / "data" / "spaces" / "paper-lambdas.toml"), "--out", str(out), *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_cli_sweep_output_under_a_file_is_refused_before_sampling(tmp_path, capsys):
+    from lms.cli import main
+
+    (tmp_path / "afile").write_text("x")
+    out = tmp_path / "afile" / "s.parquet"
+    assert main(["sweep", str(ROOT / "data" / "spaces" / "paper-lambdas.toml"), "--n", "8", "--out", str(out)]) == 2
+    assert f"--out = {out}: expected a path under a folder" in capsys.readouterr().err
