@@ -33,7 +33,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import lms  # noqa: E402
-from lms import sweep  # noqa: E402
+from lms import kernel, sweep  # noqa: E402
 from lms.simulate import _arrays  # noqa: E402
 
 
@@ -83,7 +83,7 @@ def main():
     for name in ("local.parquet", "dask.parquet"):
         shutil.rmtree(folder / name, ignore_errors=True)
     print(f"space {args.space}: {len(space.parameters)} parameters, {args.n:,} designs, "
-          f"{space.options.t_end_s * 1000:g} ms at dt {space.options.dt_s:g} s, {lms.kernel.numba_threads()} numba "
+          f"{space.options.t_end_s * 1000:g} ms at dt {space.options.dt_s:g} s, {kernel.numba_threads()} numba "
           f"threads, {os.cpu_count()} cores", flush=True)
 
     start = time.perf_counter()

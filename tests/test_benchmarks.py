@@ -1,0 +1,29 @@
+"""The benchmark scripts run end to end on a small problem (their numbers are not asserted:
+tests never assert on wall time; this keeps the scripts from rotting)."""
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+ENV = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+
+
+def _run(*argv):
+    done = subprocess.run([sys.executable, *argv], cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return done.stdout
+
+
+def test_kernel_speed_prints_its_ratios_against_the_baseline():
+    out = _run("benchmarks/kernel_speed.py", "--unloading", "elastic", "--rounds", "1", "--designs", "8",
+               "--no-growth")
+    assert "RHS calls" in out and "peak 30.204 g (kernel 30.204 g)" in out
+    for line in ("lms.simulate, summary only", "lms.simulate, history frame read", "lms.simulate_batch of 8"):
+        assert line in out and "(target" in out.split(line)[1].splitlines()[0]
+
+
+def test_sweep_speed_compares_local_and_dask_bit_for_bit(tmp_path):
+    out = _run("benchmarks/sweep_speed.py", "--n", "64", "--t-end", "0.02", "--keep", str(tmp_path))
+    assert "local: 64 designs" in out and "dask:  64 designs" in out
+    assert "local and dask rows identical bit for bit: True" in out
