@@ -350,7 +350,7 @@ def pulse_metrics(t_s, decel, v0_mps, *, units="g", t0_s=0.0, free_flight_m=0.06
     )
 
 
-def from_result(result, **options):
+def from_result(result, *, cfc=None, free_flight_m=0.065, restraint_m=0.235, olc_gravity_mps2=OLC_GRAVITY):
     """`pulse_metrics` of a simulated crash's body pulse.
 
     Parameters
@@ -358,16 +358,28 @@ def from_result(result, **options):
     result : lms.CrashResult
         Its body deceleration is ``-history["a_body_mps2"]``, V0 is
         ``result.design.v0_mps``.
-    **options
-        Passed to `pulse_metrics` (``free_flight_m``, ...).
+    cfc : float, optional
+        Filter the simulated pulse with this channel class first, as a test channel is
+        (`lms.fit.filtered_decel`: zeros before first contact, then the J211 filter), so that
+        it is held against a filtered test pulse like for like. Default: unfiltered. [Hz]
+    free_flight_m, restraint_m, olc_gravity_mps2 : float
+        As in `pulse_metrics`. [m], [m], [m/s^2]
 
     Returns
     -------
     PulseMetrics
     """
     history = result.history
-    return pulse_metrics(history["t_s"].to_numpy(), -history["a_body_mps2"].to_numpy(), result.design.v0_mps,
-                         units="mps2", t0_s=float(history["t_s"].iloc[0]), **options)
+    t = history["t_s"].to_numpy()
+    a = history["a_body_mps2"].to_numpy()
+    if cfc is None:
+        decel, units = -a, "mps2"
+    else:
+        from .fit import filtered_decel  # fit builds on this module
+
+        decel, units = filtered_decel(t - t[0], a, cfc), "g"
+    return pulse_metrics(t, decel, result.design.v0_mps, units=units, t0_s=float(t[0]), free_flight_m=free_flight_m,
+                         restraint_m=restraint_m, olc_gravity_mps2=olc_gravity_mps2)
 
 
 def _olc(t, v, x, v0, free_flight, restraint):

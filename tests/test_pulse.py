@@ -320,3 +320,15 @@ def test_cfc_filter_of_several_records_filters_each_alone():
         np.testing.assert_array_equal(filtered, cfc_filter(t, row, 60))
     with pytest.raises(ValueError, match="one length"):
         cfc_filter(t[:-1], rows, 60)
+
+
+def test_from_result_filters_like_a_test_channel_when_asked(simulated):
+    from lms import fit
+
+    h = simulated.history
+    filtered = from_result(simulated, cfc=60)
+    expected = pulse_metrics(h["t_s"], fit.filtered_decel(h["t_s"], h["a_body_mps2"], 60), simulated.design.v0_mps)
+    assert filtered.peak_g == pytest.approx(expected.peak_g, rel=1e-12)
+    assert filtered.olc_g == pytest.approx(expected.olc_g, rel=1e-12)
+    # CFC 60 smooths the simulated ripple: a lower peak than the raw record's
+    assert filtered.peak_g < from_result(simulated).peak_g
