@@ -214,7 +214,8 @@ class CrashResult:
             f"  energy-closure error    {n(s['energy_closure_error'], '8.1e')} of E0",
         ]
         for name, check in s["checks"].items():
-            lines.append(f"  check {name:<22} limit {check['limit']:g}, value {n(check['value'], '.4g')}: "
+            # to 1e-9: a front share of 1.8e-16 is the rounding noise of energy sums, not a value
+            lines.append(f"  check {name:<22} limit {check['limit']:g}, value {n(round(check['value'], 9) + 0.0, '.4g')}: "
                          f"{'pass' if check['passed'] else 'FAIL'}")
         lines.append("")
         lines.append(f"  {'member':<20}{'lambda [-]':>11}{'absorbed [E0]':>15}{'beyond L [E0]':>15}{'max crush [m]':>15}"

@@ -330,3 +330,13 @@ def test_a_step_chosen_from_the_dataset_blames_the_dataset(dataset_copy, capsys)
     assert err.count("\n") == 1 and "--dt" not in err
     assert f"dataset {dataset_copy}, mode normal: the largest stable step is" in err
     assert "between body 1e+30 kg" in err and "check masses.csv and members.csv" in err
+
+
+def test_check_values_carry_no_rounding_noise(dataset, monkeypatch):
+    result = lms.simulate(dataset.design("normal"), lms.Options(t_end_s=0.01))
+    summary = result.summary()
+    # what a design whose front absorbs nothing gives (lms search's README example)
+    summary["checks"]["front_share_min"].update(value=1.845e-16, passed=False)
+    monkeypatch.setattr(type(result), "summary", lambda self: summary)
+    line = next(l for l in result.summary_table().splitlines() if "check front_share_min" in l)
+    assert line.strip() == "check front_share_min        limit 0.65, value 0: FAIL", line
