@@ -64,15 +64,18 @@ class Problem:
         return f"{', '.join(where)}{value}: expected {self.expected}"
 
 
+def problems_message(kind, where, problems):
+    """One error text listing every problem of a file or folder, a line each."""
+    return "\n".join([f"{kind} {where} is invalid ({len(problems)} problem(s)):", *(f"  - {p}" for p in problems)])
+
+
 class DatasetError(ValueError):
     """A dataset failed validation; `problems` lists every bad value."""
 
     def __init__(self, folder, problems):
         self.folder = str(folder)
         self.problems = list(problems)
-        lines = [f"dataset {self.folder} is invalid ({len(self.problems)} problem(s)):"]
-        lines += [f"  - {p}" for p in self.problems]
-        super().__init__("\n".join(lines))
+        super().__init__(problems_message("dataset", self.folder, self.problems))
 
 
 @dataclass(frozen=True)

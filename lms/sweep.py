@@ -52,7 +52,7 @@ import numpy as np
 
 from . import design as _design
 from . import layout
-from .dataset import PAPER_DATASET, load_dataset
+from .dataset import PAPER_DATASET, load_dataset, problems_message
 from .options import Options
 from .simulate import STACK_STEPS_PER_RADIAN, run_arrays, summary_frame
 from .tuning import steady_force
@@ -135,9 +135,7 @@ class SpaceError(ValueError):
     def __init__(self, path, problems):
         self.path = str(path)
         self.problems = list(problems)
-        lines = [f"space {self.path} is invalid ({len(self.problems)} problem(s)):"]
-        lines += [f"  - {p}" for p in self.problems]
-        super().__init__("\n".join(lines))
+        super().__init__(problems_message("space", self.path, self.problems))
 
 
 @dataclass(frozen=True)
@@ -457,18 +455,13 @@ def _parameter(entry, i, design, add, lines, problems):
         return None
     scope, field, rule, unit = KINDS[kind]
     index = -1
-    if scope == "member":
-        if target not in design.member_ids:
-            add("parameter", i, "name", name, f"{kind}:<member> with a member of mode {design.mode!r}: one of "
-                                              f"{', '.join(design.member_ids)}")
+    if scope in ("member", "mass"):
+        ids, wanted = ((design.member_ids, f"{kind}:<member> with a member of mode {design.mode!r}") if scope == "member"
+                       else (design.mass_ids, "mass_kg:<mass> with a mass of the dataset"))
+        if target not in ids:
+            add("parameter", i, "name", name, f"{wanted}: one of {', '.join(ids)}")
             return None
-        index = design.member_ids.index(target)
-    elif scope == "mass":
-        if target not in design.mass_ids:
-            add("parameter", i, "name", name, f"mass_kg:<mass> with a mass of the dataset: one of "
-                                              f"{', '.join(design.mass_ids)}")
-            return None
-        index = design.mass_ids.index(target)
+        index = ids.index(target)
     elif target:
         add("parameter", i, "name", name, f"{kind} without a member or mass")
         return None
