@@ -19,8 +19,9 @@ Each member's work is also split into the part done while |d| <= L and the
 part done beyond its crushable length L (zone 4); the step that crosses L is
 split at L, with the law's force at L on the far side.
 
-`run_single` steps one design; `run_batch` runs it for many designs on all
-threads, without history, so a batch row equals the single run bit for bit. A
+`run_single` steps one design; a batch is stepped by `lms.lanes`, designs side by
+side in vector lanes, with the laws below as selects and the rare pieces booked by
+`member_rare`, so that a batch row equals the single run bit for bit. A
 step of a member is split in two: `member_common`, the force and the
 trapezoidal work every step needs, and `member_rare`, the exact pieces of the
 few steps that engage or let go, cross the crushable length, bear on a solid
@@ -33,7 +34,7 @@ functions are compiled on first use and cached on disk.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from .layout import (  # noqa: F401 (re-exported: the kernel's vocabulary)
     G, C, DP, DS, L, FP, FS, K, FB, KB, KUB, TWO, STACK, Z2S, KS, YB, INVK, N_PARAMS, ELASTIC, RIGID,
@@ -588,67 +589,15 @@ def _record(row, t, x, v, acc, d, f, w, wb, barrier, P, t_rec, x_rec, v_rec, a_r
     b_rec[row] = barrier
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
-def run_batch(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, inv_vs, dt, n_steps,
-              record_every, scalars, M, v_min, v_end):
-    """Many designs of one topology, in parallel, without history: `run_single` for each.
-
-    P : (n_designs, n_members, N_PARAMS) member tables; inv_mass : (n_designs, n_free);
-    v0, e0, contact : (n_designs,); the outputs carry a leading design axis. The energy closure and
-    the least work are folded every record_every steps, as in a single run, so that every design's
-    numbers equal its `run_single` bit for bit.
-    """
-    n_designs = P.shape[0]
-    no_rows = np.empty(0)
-    no_rows2 = np.empty((0, 0))
-    no_zones = np.empty((0, 0), dtype=np.int8)
-    for i in prange(n_designs):
-        run_single(P[i], inv_mass[i], rear, front, v0[i], e0[i], contact[i], body, unloading, two_way, inv_vs, dt,
-                   n_steps, record_every, no_rows, no_rows2, no_rows2, no_rows2, no_rows2, no_rows2, no_rows2,
-                   no_rows2, no_zones, no_rows, scalars[i], M[i], v_min[i], v_end[i])
-
-
-@njit(cache=True, error_model="numpy", parallel=True)
-def run_batch_accelerations(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, inv_vs, dt,
-                            n_steps, record_every, keep, scalars, M, v_min, v_end, acc_out):
-    """`run_batch` that keeps the recorded acceleration of some masses (a history-keeping batch).
-
-    keep : indices (into the moving masses) whose acceleration to keep; acc_out :
-    (n_designs, n_steps // record_every + 1, len(keep)) [m/s^2], filled like a single run's
-    history (rows after a divergence stay NaN). Every design runs through `run_single` with its
-    full recording, so each row equals its single run bit for bit.
-    """
-    n_designs = P.shape[0]
-    n_free = inv_mass.shape[1]
-    n_members = P.shape[1]
-    rows = n_steps // record_every + 1
-    for i in prange(n_designs):
-        t_rec = np.empty(rows)
-        x_rec = np.empty((rows, n_free))
-        v_rec = np.empty((rows, n_free))
-        a_rec = np.full((rows, n_free), np.nan)
-        d_rec = np.empty((rows, n_members))
-        f_rec = np.empty((rows, n_members))
-        w_rec = np.empty((rows, n_members))
-        wb_rec = np.empty((rows, n_members))
-        z_rec = np.empty((rows, n_members), dtype=np.int8)
-        b_rec = np.empty(rows)
-        run_single(P[i], inv_mass[i], rear, front, v0[i], e0[i], contact[i], body, unloading, two_way, inv_vs, dt,
-                   n_steps, record_every, t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec, wb_rec, z_rec, b_rec,
-                   scalars[i], M[i], v_min[i], v_end[i])
-        for r in range(rows):
-            for k in range(keep.shape[0]):
-                acc_out[i, r, k] = a_rec[r, keep[k]]
-
-
 def compiled(dispatcher):
     """True if a kernel function is compiled in this process or cached on disk (its first call is quick)."""
     from pathlib import Path
 
     if dispatcher.signatures:
         return True
+    module = dispatcher.py_func.__module__.rsplit(".", 1)[-1]
     name = dispatcher.py_func.__name__
-    return any((Path(__file__).parent / "__pycache__").glob(f"kernel.{name}-*.nbi"))
+    return any((Path(__file__).parent / "__pycache__").glob(f"{module}.{name}-*.nbi"))
 
 
 def announce_compile(dispatcher, stream=None):

@@ -95,9 +95,9 @@ def step_limits(design, options, tuning=None, table=None):
 
 
 def _verlet_slopes(P):
-    """Each member's steepest slope [N/m] for Verlet's limit (a stack has its own limit)."""
-    return np.where(P[:, layout.STACK] > 0.0, P[:, layout.K],
-                    np.maximum.reduce([P[:, layout.K], P[:, layout.KB], P[:, layout.KUB]]))
+    """Each member's steepest slope [N/m] for Verlet's limit (a stack has its own limit); P: one table or a stack."""
+    return np.where(P[..., layout.STACK] > 0.0, P[..., layout.K],
+                    np.maximum.reduce([P[..., layout.K], P[..., layout.KB], P[..., layout.KUB]]))
 
 
 def stiffest_member(design, options):
@@ -273,22 +273,20 @@ def _batch(designs, options, keep):
     for mass_id in keep:
         if mass_id not in moving:
             raise KeyError(f"unknown moving mass {mass_id!r}; known: {', '.join(moving)}")
-    tables, masses, v0, e0, contact, failure = [], [], [], [], [], []
     for i, design in enumerate(designs):
         if _signature(design) != signature:
             raise ValueError(f"design {i} has another topology than design 0: a batch shares masses and members")
+    P, limit = _tables(first, designs, options)
+    mass = np.array([[m.mass_kg for m in d.masses] for d in designs], dtype=float)[:, free]
+    failure = [""] * len(designs)
+    for i in np.flatnonzero(options.dt_s > limit):  # a step too coarse for a design's explicit laws: flagged, not run
         try:
-            _, P, mass, rear, front = _arrays(design, options)
-        except ValueError as error:  # a step too coarse for this design's explicit laws: flagged, not run
-            failure.append(str(error))
-            continue
-        failure.append("")
-        tables.append(P)
-        masses.append(mass)
-        v0.append(design.v0_mps)
-        e0.append(design.initial_energy_j)
-        contact.append(design.contact_loss_j)
+            check_step(designs[i], options)
+        except ValueError as error:
+            failure[i] = str(error)
     ran = np.array([not f for f in failure])
+    v0, e0, contact = (np.array([getattr(d, a) for d in designs], dtype=float)
+                       for a in ("v0_mps", "initial_energy_j", "contact_loss_j"))
     nm, nf = len(first.members), int(sum(not m.at_barrier for m in first.masses))
     rows = options.n_steps // options.record_every + 1
     out = {"scalars": np.full((len(designs), layout.N_SCALARS), np.nan),
@@ -298,8 +296,7 @@ def _batch(designs, options, keep):
         out["accelerations"] = np.full((len(designs), rows, len(keep)), np.nan)
     if ran.any():
         _, rear, front = first.topology()
-        done = run_arrays(np.stack(tables), np.stack(masses), rear, front,
-                          *(np.array(a, dtype=float) for a in (v0, e0, contact)), options,
+        done = run_arrays(P[ran], mass[ran], rear, front, v0[ran], e0[ran], contact[ran], options,
                           accelerations=[moving.index(m) for m in keep] if keep else None)
         for key, values in done.items():
             out[key][ran] = values
@@ -309,10 +306,35 @@ def _batch(designs, options, keep):
                 for key in out:
                     out[key][i] = np.nan
     lengths = np.array([[m.crush_length_m for m in d.members] for d in designs])
-    e0 = np.array([d.initial_energy_j for d in designs])
     summary = summary_frame(first, out, lengths, e0, failure)
     t = np.arange(rows) * options.record_every * options.dt_s
     return summary, t, {m: out["accelerations"][:, :, k] for k, m in enumerate(keep)}
+
+
+def _tables(first, designs, options):
+    """The member tables of designs of one topology, built at once, and the largest step each allows.
+
+    Each table equals `member_table` of its design bit for bit; the limit is the least of
+    `step_limits` (a design it flags is checked again alone, for its message).
+
+    Returns
+    -------
+    P : ndarray
+        (n_designs, n_members, layout.N_PARAMS)
+    limit : ndarray
+        (n_designs,) [s]
+    """
+    from .sweep import _Batch, _inverse_masses, _law_limits, _member_tables
+
+    batch = _Batch.of_designs(designs)
+    rows = np.arange(len(designs))
+    P, fs, fp = _member_tables(first, batch, rows, options)
+    with np.errstate(divide="ignore"):
+        omega = np.sqrt(np.max(_verlet_slopes(P) * _inverse_masses(first, batch, rows), axis=1, initial=0.0))
+        limit = np.where(omega > 0.0, 1.0 / omega, np.inf)
+    for law_limit in _law_limits(first, batch, rows, options, fs, fp).values():
+        limit = np.minimum(limit, law_limit)
+    return P, limit
 
 
 def summary_frame(design, out, lengths, e0, failure=None):
@@ -370,10 +392,9 @@ def run_arrays(P, mass, rear, front, v0, e0, contact, options, accelerations=Non
 
     P : (n_designs, n_members, layout.N_PARAMS) member tables; mass : (n_designs, n_free);
     v0, e0, contact : (n_designs,). Returns ``{"scalars", "members", "v_min", "v_end"}`` arrays with
-    a leading design axis (see `layout.run_batch`). With `accelerations` (indices of moving masses)
-    the batch keeps their recorded acceleration history too, as ``"accelerations"``:
-    (n_designs, n_steps // record_every + 1, len(accelerations)) [m/s^2]
-    (`kernel.run_batch_accelerations`).
+    a leading design axis (see `lms.lanes.run_lanes`). With `accelerations` (indices of moving
+    masses) the batch keeps their recorded acceleration history too, as ``"accelerations"``:
+    (n_designs, n_steps // record_every + 1, len(accelerations)) [m/s^2], NaN after a divergence.
     """
     n_designs, nm = P.shape[0], P.shape[1]
     nf = mass.shape[1]
@@ -383,21 +404,18 @@ def run_arrays(P, mass, rear, front, v0, e0, contact, options, accelerations=Non
         "v_min": np.empty((n_designs, nf)),
         "v_end": np.empty((n_designs, nf)),
     }
-    from . import kernel
+    from . import kernel, lanes
 
     laws = (layout.UNLOADING_CODES[options.unloading], layout.TWO_WAY_CODES[options.two_way],
             1.0 / options.sign_velocity_mps, options.dt_s, options.n_steps, options.record_every)
-    if accelerations is None:
-        kernel.announce_compile(kernel.run_batch)
-        kernel.run_batch(np.ascontiguousarray(P), np.ascontiguousarray(1.0 / mass), rear, front, v0, e0, contact, 0,
-                         *laws, out["scalars"], out["members"], out["v_min"], out["v_end"])
-        return out
-    keep = np.asarray(accelerations, dtype=np.int64)
-    out["accelerations"] = np.empty((n_designs, options.n_steps // options.record_every + 1, keep.size))
-    kernel.announce_compile(kernel.run_batch_accelerations)
-    kernel.run_batch_accelerations(np.ascontiguousarray(P), np.ascontiguousarray(1.0 / mass), rear, front, v0, e0,
-                                   contact, 0, *laws, keep, out["scalars"], out["members"], out["v_min"],
-                                   out["v_end"], out["accelerations"])
+    keep = np.asarray([] if accelerations is None else accelerations, dtype=np.int64)
+    acc = np.full((n_designs, options.n_steps // options.record_every + 1, keep.size) if keep.size else (0, 0, 0),
+                  np.nan)
+    kernel.announce_compile(lanes.run_lanes)
+    lanes.run_lanes(np.ascontiguousarray(P), np.ascontiguousarray(1.0 / mass), rear, front, v0, e0, contact, 0, *laws,
+                    keep, acc, out["scalars"], out["members"], out["v_min"], out["v_end"])
+    if keep.size:
+        out["accelerations"] = acc
     return out
 
 

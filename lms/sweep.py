@@ -569,6 +569,16 @@ class _Batch:
         reasons = _design_problems(base, members, mass, v0, gamma)
         return cls(members, mass, v0, gamma, reasons, np.array([not r for r in reasons], dtype=bool))
 
+    @classmethod
+    def of_designs(cls, designs):
+        """Explicit designs of one topology (each valid already) as arrays."""
+        members = {f: np.array([[getattr(m, f) for m in d.members] for d in designs], dtype=float)
+                   for f in MEMBER_FIELDS}
+        mass = np.array([[m.mass_kg for m in d.masses] for d in designs], dtype=float)
+        v0 = np.array([d.v0_mps for d in designs], dtype=float)
+        gamma = np.array([d.gamma for d in designs], dtype=float)
+        return cls(members, mass, v0, gamma, [""] * len(designs), np.ones(len(designs), dtype=bool))
+
 
 def _design_problems(base, members, mass, v0, gamma):
     """Per sample, every rule of lms.Mass, lms.Member and lms.Design it breaks, in their words."""
@@ -635,8 +645,11 @@ def _tuned(batch, rows):
     return fs, fp, k
 
 
-def _member_tables(space, batch, rows, options):
-    """Stacked member tables P (n_rows, n_members, N_PARAMS), built as lms.simulate.member_table does."""
+def _member_tables(design, batch, rows, options):
+    """Stacked member tables P (n_rows, n_members, N_PARAMS), built as lms.simulate.member_table does.
+
+    design : any design of the batch (gives the two-way flags).
+    """
     m = {f: a[rows] for f, a in batch.members.items()}
     fs, fp, k = _tuned(batch, rows)
     length = m["crush_length_m"]
@@ -648,7 +661,7 @@ def _member_tables(space, batch, rows, options):
     P[..., layout.FP] = fp
     P[..., layout.FS] = fs
     P[..., layout.K] = k
-    P[..., layout.TWO] = np.array([1.0 if mb.two_way else 0.0 for mb in space.design.members])
+    P[..., layout.TWO] = np.array([1.0 if mb.two_way else 0.0 for mb in design.members])
     bottoming = options.bottoming
     stack = np.full_like(k, options.stack_stiffness_npm)
     P[..., layout.FB] = 0.0 if bottoming == "idle" else fs
@@ -659,9 +672,9 @@ def _member_tables(space, batch, rows, options):
     return layout.derive(P), fs, fp
 
 
-def _inverse_masses(space, batch, rows):
+def _inverse_masses(design, batch, rows):
     """1/m_rear + 1/m_front that each member sees (0 for a barrier end), (n_rows, n_members)."""
-    free, rear, front = space.design.topology()
+    free, rear, front = design.topology()
     m = batch.mass[rows][:, free]
     zero = np.zeros((m.shape[0], len(rear)))
     inv_r = np.where(rear >= 0, 1.0 / m[:, np.maximum(rear, 0)], zero)
@@ -669,19 +682,19 @@ def _inverse_masses(space, batch, rows):
     return inv_r + inv_f
 
 
-def _law_limits(space, batch, rows, options, fs, fp):
+def _law_limits(design, batch, rows, options, fs, fp):
     """The step limits of lms.simulate.step_limits, per row: {law: (n_rows,) limit [s]}."""
     limits = {}
     if options.unloading != "paper-sign" and options.bottoming != "stack":
         return limits
-    inverse = _inverse_masses(space, batch, rows)
+    inverse = _inverse_masses(design, batch, rows)
     if options.bottoming == "stack":
         largest = np.where(inverse > 0, inverse, -np.inf).max(axis=1)
         lightest = np.where(largest > 0, 1.0 / np.where(largest > 0, largest, 1.0), np.inf)
         limits["bottoming='stack'"] = np.sqrt(lightest / options.stack_stiffness_npm) / STACK_STEPS_PER_RADIAN
     if options.unloading == "paper-sign":
         force = np.maximum(fp, fs)
-        one_way = np.array([not mb.two_way for mb in space.design.members])
+        one_way = np.array([not mb.two_way for mb in design.members])
         counts = one_way & (inverse != 0) & (force > 0)
         with np.errstate(over="ignore", divide="ignore"):
             candidate = options.sign_velocity_mps / (inverse * force)
@@ -692,8 +705,8 @@ def _law_limits(space, batch, rows, options, fs, fp):
 def _step_limit(space, batch, rows):
     """The largest step [s] each of the rows allows under the space's options (inf if none limits it)."""
     rows = np.flatnonzero(rows)
-    _, fs, fp = _member_tables(space, batch, rows, space.options)
-    limits = _law_limits(space, batch, rows, space.options, fs, fp)
+    _, fs, fp = _member_tables(space.design, batch, rows, space.options)
+    limits = _law_limits(space.design, batch, rows, space.options, fs, fp)
     return np.min(np.stack(list(limits.values())), axis=0) if limits else np.full(len(rows), np.inf)
 
 
@@ -732,11 +745,11 @@ def evaluate(space, values, options=None, *, start=0):
     n = len(values)
     failure = list(batch.reasons)
     rows = np.flatnonzero(batch.valid)
-    P, fs, fp = _member_tables(space, batch, rows, options)
+    P, fs, fp = _member_tables(space.design, batch, rows, options)
     remedies = {"unloading='paper-sign'": f"or a larger sign_velocity_mps than {options.sign_velocity_mps:g} m/s",
                 "bottoming='stack'": f"or a softer stack than stack_stiffness_npm = {options.stack_stiffness_npm:g} N/m"}
     coarse = np.zeros(len(rows), dtype=bool)
-    for law, limit in _law_limits(space, batch, rows, options, fs, fp).items():
+    for law, limit in _law_limits(space.design, batch, rows, options, fs, fp).items():
         for r in np.flatnonzero((options.dt_s > limit) & ~coarse):
             failure[rows[r]] = (f"dt_s = {options.dt_s:g} s is too coarse for {law}: expected dt_s <= "
                                 f"{float(limit[r]):.3g} s ({remedies[law]})")

@@ -1,0 +1,114 @@
+"""The batch integrator (`lms.lanes`) equals the single run (`lms.kernel.run_single`) bit for bit.
+
+On the raw arrays of both: across blocks of `lms.lanes.LANES` designs (full blocks and a partial
+one, whose empty lanes are filled with copies), in every option, with a design that fails in the
+middle of a block, and with the accelerations a history-keeping batch keeps.
+"""
+import dataclasses
+import itertools
+
+import numpy as np
+import pytest
+
+import lms
+from lms import kernel, lanes, layout
+from lms.options import TWO_WAY
+from lms.simulate import _tables, largest_step
+
+COMBOS = list(itertools.product(lms.UNLOADING, lms.BOTTOMING, TWO_WAY))
+N_DESIGNS = 2 * lanes.LANES + 3
+
+
+def random_designs(seed, n=N_DESIGNS):
+    rng = np.random.default_rng(seed)
+    dataset = lms.load_dataset()
+    designs = []
+    for _ in range(n):
+        design = dataset.design(rng.choice(["normal", "reversed"]))
+        for member in design.member_ids:
+            design = design.with_member(member, energy_index=float(rng.uniform(0.0, 0.6)))
+        design = design.with_mass("engine", mass_kg=float(rng.uniform(80.0, 300.0)))
+        designs.append(dataclasses.replace(design, v0_mps=float(rng.uniform(5.0, 25.0))))
+    return designs
+
+
+def arrays(designs, options):
+    first = designs[0]
+    P, _ = _tables(first, designs, options)
+    free, rear, front = first.topology()
+    mass = np.array([[m.mass_kg for m in d.masses] for d in designs])[:, free]
+    v0, e0, contact = (np.array([getattr(d, a) for d in designs], dtype=float)
+                       for a in ("v0_mps", "initial_energy_j", "contact_loss_j"))
+    return P, 1.0 / mass, rear, front, v0, e0, contact
+
+
+def laws(options):
+    return (layout.UNLOADING_CODES[options.unloading], layout.TWO_WAY_CODES[options.two_way],
+            1.0 / options.sign_velocity_mps, options.dt_s, options.n_steps, options.record_every)
+
+
+def run_lanes(inputs, options, keep=()):
+    P, inv_mass, rear, front, v0, e0, contact = inputs
+    n, nm, nf = P.shape[0], P.shape[1], inv_mass.shape[1]
+    keep = np.asarray(keep, dtype=np.int64)
+    rows = options.n_steps // options.record_every + 1
+    acc = np.full((n, rows, keep.size) if keep.size else (0, 0, 0), np.nan)
+    out = (np.full((n, layout.N_SCALARS), -1.0), np.full((n, nm, layout.N_MEMBER_SUMMARY), -1.0),
+           np.full((n, nf), -1.0), np.full((n, nf), -1.0))
+    lanes.run_lanes(P, inv_mass, rear, front, v0, e0, contact, 0, *laws(options), keep, acc, *out)
+    return out, acc
+
+
+def run_single(inputs, options, i):
+    P, inv_mass, rear, front, v0, e0, contact = inputs
+    nm, nf = P.shape[1], inv_mass.shape[1]
+    rows = options.n_steps // options.record_every + 1
+    t, b = np.empty(rows), np.empty(rows)
+    x, v, a = np.empty((rows, nf)), np.empty((rows, nf)), np.full((rows, nf), np.nan)
+    d, f, w, wb = (np.empty((rows, nm)) for _ in range(4))
+    z = np.empty((rows, nm), dtype=np.int8)
+    out = (np.empty(layout.N_SCALARS), np.empty((nm, layout.N_MEMBER_SUMMARY)), np.empty(nf), np.empty(nf))
+    kernel.run_single(P[i], inv_mass[i], rear, front, v0[i], e0[i], contact[i], 0, *laws(options),
+                      t, x, v, a, d, f, w, wb, z, b, *out)
+    return out, a
+
+
+def assert_equal_runs(inputs, options, keep=()):
+    (scalars, members, v_min, v_end), acc = run_lanes(inputs, options, keep)
+    for i in range(inputs[0].shape[0]):
+        (s, m, lo, end), a = run_single(inputs, options, i)
+        for name, batch, single in (("scalars", scalars[i], s), ("members", members[i], m), ("v_min", v_min[i], lo),
+                                    ("v_end", v_end[i], end)):
+            assert np.array_equal(batch, single, equal_nan=True), (i, name, batch, single)
+        if keep:
+            assert np.array_equal(acc[i], a[:, list(keep)], equal_nan=True), i
+    return scalars
+
+
+@pytest.mark.parametrize("unloading,bottoming,two_way", COMBOS)
+def test_every_design_of_blocks_equals_its_single_run(unloading, bottoming, two_way):
+    options = lms.Options(unloading=unloading, bottoming=bottoming, two_way=two_way, t_end_s=0.04,
+                          stack_stiffness_npm=1e8)
+    designs = random_designs(COMBOS.index((unloading, bottoming, two_way)))
+    options = dataclasses.replace(options, dt_s=min(largest_step(d, options) for d in designs))
+    scalars = assert_equal_runs(arrays(designs, options), options)
+    assert np.isnan(scalars[:, layout.DIVERGED_T]).all()
+    assert (scalars[:, layout.PEAK_G] > 0).all()  # every lane was written, none left at the -1 fill
+
+
+def test_a_design_failing_mid_block_stops_alone():
+    options = lms.Options(t_end_s=0.03, unloading="elastic")
+    designs = random_designs(99, lanes.LANES + 2)
+    inputs = list(arrays(designs, options))
+    inputs[5] = inputs[5].copy()
+    inputs[5][3] = 1e-6  # a ledger that cannot close: E0 of a microjoule against the car's kinetic energy
+    scalars = assert_equal_runs(tuple(inputs), options, keep=(0, 1))
+    assert scalars[3, layout.DIVERGED_T] == options.record_every * options.dt_s
+    assert np.isnan(np.delete(scalars[:, layout.DIVERGED_T], 3)).all()
+
+
+def test_kept_accelerations_equal_the_single_run_history():
+    options = lms.Options(t_end_s=0.05, two_way="clipped", unloading="paper-sign")
+    designs = random_designs(7, lanes.LANES + 1)
+    options = dataclasses.replace(options, dt_s=min(largest_step(d, options) for d in designs))
+    assert_equal_runs(arrays(designs, options), options, keep=(1, 0))
