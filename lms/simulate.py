@@ -414,8 +414,8 @@ def run_arrays(P, mass, rear, front, v0, e0, contact, options, accelerations=Non
     kernel.announce_compile(lanes.run_lanes)
     lanes.run_lanes(np.ascontiguousarray(P), np.ascontiguousarray(1.0 / mass), rear, front, v0, e0, contact, 0, *laws,
                     keep, acc, out["scalars"], out["members"], out["v_min"], out["v_end"])
-    if keep.size:
-        out["accelerations"] = acc
+    if accelerations is not None:
+        out["accelerations"] = acc if keep.size else np.empty((n_designs, options.n_steps // options.record_every + 1, 0))
     return out
 
 

@@ -13,7 +13,7 @@ import pytest
 import lms
 from lms import kernel, lanes, layout
 from lms.options import TWO_WAY
-from lms.simulate import _tables, largest_step
+from lms.simulate import _tables, largest_step, member_table
 
 COMBOS = list(itertools.product(lms.UNLOADING, lms.BOTTOMING, TWO_WAY))
 N_DESIGNS = 2 * lanes.LANES + 3
@@ -25,9 +25,13 @@ def random_designs(seed, n=N_DESIGNS):
     designs = []
     for _ in range(n):
         design = dataset.design(rng.choice(["normal", "reversed"]))
-        for member in design.member_ids:
-            design = design.with_member(member, energy_index=float(rng.uniform(0.0, 0.6)))
-        design = design.with_mass("engine", mass_kg=float(rng.uniform(80.0, 300.0)))
+        for member in design.members:  # every column of every lane differs: a lane-index slip shows
+            design = design.with_member(member.id, energy_index=float(rng.uniform(0.0, 0.6)),
+                                        crush_length_m=member.crush_length_m * float(rng.uniform(0.7, 1.3)),
+                                        clearance_m=member.clearance_m + float(rng.uniform(0.0, 0.03)))
+        for mass in design.masses:
+            if not mass.at_barrier:
+                design = design.with_mass(mass.id, mass_kg=mass.mass_kg * float(rng.uniform(0.8, 1.25)))
         designs.append(dataclasses.replace(design, v0_mps=float(rng.uniform(5.0, 25.0))))
     return designs
 
@@ -35,6 +39,8 @@ def random_designs(seed, n=N_DESIGNS):
 def arrays(designs, options):
     first = designs[0]
     P, _ = _tables(first, designs, options)
+    for i, design in enumerate(designs):  # the tables built at once are each design's own, exactly
+        assert np.array_equal(P[i], member_table(design, options)), i
     free, rear, front = first.topology()
     mass = np.array([[m.mass_kg for m in d.masses] for d in designs])[:, free]
     v0, e0, contact = (np.array([getattr(d, a) for d in designs], dtype=float)
@@ -105,6 +111,16 @@ def test_a_design_failing_mid_block_stops_alone():
     scalars = assert_equal_runs(tuple(inputs), options, keep=(0, 1))
     assert scalars[3, layout.DIVERGED_T] == options.record_every * options.dt_s
     assert np.isnan(np.delete(scalars[:, layout.DIVERGED_T], 3)).all()
+
+
+def test_no_kept_mass_still_gives_an_empty_history():
+    from lms.simulate import run_arrays
+
+    designs = random_designs(3, 2)
+    options = lms.Options(t_end_s=0.01)
+    P, inv_mass, rear, front, v0, e0, contact = arrays(designs, options)
+    out = run_arrays(P, 1.0 / inv_mass, rear, front, v0, e0, contact, options, accelerations=[])
+    assert out["accelerations"].shape == (2, options.n_steps // options.record_every + 1, 0)
 
 
 def test_kept_accelerations_equal_the_single_run_history():
