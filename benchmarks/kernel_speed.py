@@ -53,7 +53,9 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--designs", type=int, default=2000, help="designs of each round's batch")
-    parser.add_argument("--unloading", choices=lms.UNLOADING, default=lms.Options().unloading)
+    # the continuous reading by default: there RK45 is at its best, so the ratio is the honest one (under the
+    # package's default rigid reading RK45 chatters through ~600,000 calls and the ratio flatters the kernel)
+    parser.add_argument("--unloading", choices=lms.UNLOADING, default="elastic")
     parser.add_argument("--bottoming", choices=lms.BOTTOMING, default=lms.Options().bottoming)
     parser.add_argument("--two-way", choices=lms.TWO_WAY, default=lms.Options().two_way)
     parser.add_argument("--no-growth", action="store_true", help="skip the memory and growth measurements")

@@ -52,8 +52,8 @@ def setup_cost(space, values):
     start = time.perf_counter()
     batch = sweep._Batch.of(space, values)
     rows = np.flatnonzero(batch.valid)
-    _, fs, fp = sweep._member_tables(space.design, batch, rows, options)
-    sweep._law_limits(space.design, batch, rows, options, fs, fp)
+    P, fs, fp = sweep._member_tables(space.design, batch, rows, options)
+    sweep._law_limits(space.design, batch, rows, options, P, fs, fp)
     vectorised = time.perf_counter() - start
     start = time.perf_counter()
     for row in values:

@@ -20,7 +20,7 @@ import numpy as np
 
 from . import design as _design
 from . import jsonout
-from .dataset import COLUMNS, PAPER_DATASET, DatasetError, load_dataset
+from .dataset import COLUMNS, PAPER_DATASET, ProblemsError, load_dataset
 from .files import output_problem, write_atomic
 from .options import BOTTOMING, TWO_WAY, UNLOADING, Options
 
@@ -296,7 +296,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     try:
         return {"view": _view, "search": _search, "run": _run, "sweep": _sweep, "fit": _fit}[args.command](args)
-    except DatasetError as error:
+    except ProblemsError as error:  # a dataset or a space file: every problem on a line of its own
         print(f"lms: error: {error}", file=sys.stderr)
     except (CliError, ValueError, KeyError, RuntimeError) as error:
         text = error.args[0] if isinstance(error, KeyError) and error.args else str(error)
@@ -447,17 +447,13 @@ def _search(args):
 
 
 def _sweep(args):
-    from .sweep import SpaceError, load_space, run_sweep
+    from .sweep import load_space, run_sweep
 
     _numbers(args, SWEEP_NUMBERS)
     if args.n is None and args.sampler != "factorial":
         raise CliError(f"--n is required with --sampler {args.sampler}")
     _outputs([("--out", args.out, True)])
-    try:
-        space = load_space(args.space)
-    except SpaceError as error:
-        print(f"lms: error: {error}", file=sys.stderr)
-        return 2
+    space = load_space(args.space)
     done = run_sweep(space, args.out, args.n, sampler=args.sampler, seed=args.seed, chunk=args.chunk,
                      scheduler=args.scheduler, progress=not args.quiet)
     m = done.manifest

@@ -64,18 +64,25 @@ class Problem:
         return f"{', '.join(where)}{value}: expected {self.expected}"
 
 
-def problems_message(kind, where, problems):
-    """One error text listing every problem of a file or folder, a line each."""
-    return "\n".join([f"{kind} {where} is invalid ({len(problems)} problem(s)):", *(f"  - {p}" for p in problems)])
+class ProblemsError(ValueError):
+    """A file or folder failed validation; `problems` lists every bad entry, and the text has one a line."""
+
+    kind = "input"
+
+    def __init__(self, where, problems):
+        self.problems = list(problems)
+        super().__init__("\n".join([f"{self.kind} {where} is invalid ({len(self.problems)} problem(s)):",
+                                     *(f"  - {p}" for p in self.problems)]))
 
 
-class DatasetError(ValueError):
+class DatasetError(ProblemsError):
     """A dataset failed validation; `problems` lists every bad value."""
+
+    kind = "dataset"
 
     def __init__(self, folder, problems):
         self.folder = str(folder)
-        self.problems = list(problems)
-        super().__init__(problems_message("dataset", self.folder, self.problems))
+        super().__init__(self.folder, problems)
 
 
 @dataclass(frozen=True)
@@ -431,7 +438,8 @@ def _read_table(path, columns, problems, allow_empty=False):
                 structural = True
         missing = [c for c in columns if c not in header]
         for column in missing:
-            problems.append(Problem(str(path), None, column, None, f"a column {column!r} (header has: {', '.join(header)})"))
+            names = ", ".join(h if h.isprintable() else repr(h) for h in header)  # a stray CR must not break the line
+            problems.append(Problem(str(path), None, column, None, f"a column {column!r} (header has: {names})"))
         rows = []
         for r, row in enumerate(reader, start=1):
             if None in row:  # more cells than header columns

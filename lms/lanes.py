@@ -84,14 +84,13 @@ N_ROWS = 21
 X_, V_, A_, IM_, VMIN_ = (np.uint64(r) for r in range(5))
 N_MASS_ROWS = 5
 # Lane rows, LS[row * LANES + lane].
-PEAK_, PEAKT_, STOPT_, CLOS_, DIVT_, BAR_, VPREV_, E0_, CONT_, TOT_, BAD_, ALIVE_ = (np.uint64(r) for r in range(12))
-N_LANE_ROWS = 12
+PEAK_, PEAKT_, STOPT_, CLOS_, DIVT_, VPREV_, E0_, CONT_, TOT_, BAD_, ALIVE_ = (np.uint64(r) for r in range(11))
+N_LANE_ROWS = 11
 
 
 @njit(cache=True, error_model="numpy")
 def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, inv_vs, dt, n_steps, record_every,
-           lo, keep, acc_out, t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec, wb_rec, z_rec, b_rec,
-           scalars, M, v_min, v_end):
+           lo, keep, acc_out, scalars, M, v_min, v_end):
     """Step the designs lo .. lo + LANES - 1 of the batch (see `run_lanes`)."""
     n_designs, nm = P.shape[0], P.shape[1]
     nf = inv_mass.shape[1]
@@ -138,11 +137,9 @@ def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, 
             ST[s + MXR_ * W + k] = abs(d0) if two[j] else d0
             ST[s + CONS_ * W + k] = np.nan
     n_alive = LANES
-    full = t_rec.shape[0] > 0
     kept = keep.shape[0] > 0
-    if full or kept:
-        _record(0, 0.0, MS, ST, LS, Q, two, nf, nm, lo, n_designs, full, keep, acc_out,
-                t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec, wb_rec, z_rec, b_rec)
+    if kept:
+        _record(0, MS, LS, lo, n_designs, keep, acc_out)
     vb = np.uint64(body * N_MASS_ROWS * LANES) + V_ * W
     ab = np.uint64(body * N_MASS_ROWS * LANES) + A_ * W
     countdown = record_every
@@ -150,7 +147,6 @@ def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, 
         t = step * dt
         for k in range(W):
             LS[VPREV_ * W + k] = MS[vb + k]
-            LS[BAR_ * W + k] = 0.0
         for i in range(nf):
             m = np.uint64(i * N_MASS_ROWS * LANES)
             for k in range(W):
@@ -164,35 +160,17 @@ def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, 
                 n_rare = _clipped_lanes(Q, ST, MS, j, rr[j], ff[j], inv_dt, t)
             else:
                 n_rare = _one_way_lanes(Q, ST, MS, j, rr[j], ff[j], unloading, inv_vs, inv_dt, t)
-            s = np.uint64(j * N_ROWS * LANES)
-            q = np.uint64(j * N_PARAMS * LANES)
             if n_rare > 0:
-                for k in range(W):
-                    if ST[s + RARE_ * W + k] != 0.0:
-                        p = (Q[q + C * W + k], Q[q + DP * W + k], Q[q + DS * W + k], Q[q + L * W + k],
-                             Q[q + FP * W + k], Q[q + FS * W + k], Q[q + K * W + k], Q[q + FB * W + k],
-                             Q[q + KB * W + k], Q[q + KUB * W + k], Q[q + TWO * W + k], Q[q + STACK * W + k],
-                             Q[q + Z2S * W + k], Q[q + KS * W + k], Q[q + YB * W + k], Q[q + INVK * W + k])
-                        w, wb = member_rare(ST[s + D_ * W + k], ST[s + RATE_ * W + k], p, ST[s + DO_ * W + k],
-                                            ST[s + FO_ * W + k], ST[s + DMO_ * W + k], ST[s + ZCO_ * W + k],
-                                            ST[s + ZTO_ * W + k], unloading, two_way, inv_vs, ST[s + F_ * W + k],
-                                            ST[s + DW_ * W + k])
-                        ST[s + WK_ * W + k] = ST[s + WKO_ * W + k] + w
-                        ST[s + WB_ * W + k] = ST[s + WBO_ * W + k] + wb
-            if rear[j] >= 0:
+                _rare_lanes(Q, ST, j, unloading, two_way, inv_vs)
+            s = np.uint64(j * N_ROWS * LANES)
+            if rear[j] >= 0:  # the barrier's reaction is not kept: a batch records no history of it
                 m = np.uint64(rr[j] * N_MASS_ROWS * LANES)
                 for k in range(W):
                     MS[m + A_ * W + k] -= ST[s + F_ * W + k] * MS[m + IM_ * W + k]
-            else:
-                for k in range(W):
-                    LS[BAR_ * W + k] -= ST[s + F_ * W + k]
             if front[j] >= 0:
                 m = np.uint64(ff[j] * N_MASS_ROWS * LANES)
                 for k in range(W):
                     MS[m + A_ * W + k] += ST[s + F_ * W + k] * MS[m + IM_ * W + k]
-            else:
-                for k in range(W):
-                    LS[BAR_ * W + k] += ST[s + F_ * W + k]
         for i in range(nf):
             m = np.uint64(i * N_MASS_ROWS * LANES)
             for k in range(W):
@@ -222,12 +200,30 @@ def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, 
                     n_alive -= 1
             if n_alive == 0:
                 break
-            if full or kept:
-                _record(step // record_every, t, MS, ST, LS, Q, two, nf, nm, lo, n_designs, full, keep, acc_out,
-                        t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec, wb_rec, z_rec, b_rec)
+            if kept:
+                _record(step // record_every, MS, LS, lo, n_designs, keep, acc_out)
     for k in range(W):
         if LS[ALIVE_ * W + k] != 0.0:
             _emit(k, lo, n_designs, MS, ST, LS, nf, nm, scalars, M, v_min, v_end)
+
+
+@njit(cache=True, error_model="numpy")
+def _rare_lanes(Q, ST, j, unloading, two_way, inv_vs):
+    """Book the exact work of member j's rare steps, lane by lane, with `lms.kernel.member_rare`."""
+    W = _U
+    q = np.uint64(j * N_PARAMS * LANES)
+    s = np.uint64(j * N_ROWS * LANES)
+    for k in range(W):
+        if ST[s + RARE_ * W + k] != 0.0:
+            p = (Q[q + C * W + k], Q[q + DP * W + k], Q[q + DS * W + k], Q[q + L * W + k], Q[q + FP * W + k],
+                 Q[q + FS * W + k], Q[q + K * W + k], Q[q + FB * W + k], Q[q + KB * W + k], Q[q + KUB * W + k],
+                 Q[q + TWO * W + k], Q[q + STACK * W + k], Q[q + Z2S * W + k], Q[q + KS * W + k],
+                 Q[q + YB * W + k], Q[q + INVK * W + k])
+            w, wb = member_rare(ST[s + D_ * W + k], ST[s + RATE_ * W + k], p, ST[s + DO_ * W + k],
+                                ST[s + FO_ * W + k], ST[s + DMO_ * W + k], ST[s + ZCO_ * W + k], ST[s + ZTO_ * W + k],
+                                unloading, two_way, inv_vs, ST[s + F_ * W + k], ST[s + DW_ * W + k])
+            ST[s + WK_ * W + k] = ST[s + WKO_ * W + k] + w
+            ST[s + WB_ * W + k] = ST[s + WBO_ * W + k] + wb
 
 
 @njit(cache=True, error_model="numpy")
@@ -260,6 +256,13 @@ def _closure(MS, ST, LS, nf, nm):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _bases(j, r, fr):
+    """Where member j's parameters and rows start, and the positions of its rear and front masses."""
+    return (np.uint64(j * N_PARAMS * LANES), np.uint64(j * N_ROWS * LANES),
+            np.uint64(r * N_MASS_ROWS * LANES) + X_ * _U, np.uint64(fr * N_MASS_ROWS * LANES) + X_ * _U)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _book(ST, s, k, work, beyond, d, reach, length, t):
     """Add a step's work to a member's, keeping the totals before it for a rare step; fold its summary."""
     W = _U
@@ -282,10 +285,7 @@ def _book(ST, s, k, work, beyond, d, reach, length, t):
 def _one_way_lanes(Q, ST, MS, j, r, fr, unloading, inv_vs, inv_dt, t):
     """`lms.kernel.one_way_common` of member j in every lane: its new state, work, beyond-L work, rare."""
     W = _U
-    q = np.uint64(j * N_PARAMS * LANES)
-    s = np.uint64(j * N_ROWS * LANES)
-    xr = np.uint64(r * N_MASS_ROWS * LANES) + X_ * W
-    xf = np.uint64(fr * N_MASS_ROWS * LANES) + X_ * W
+    q, s, xr, xf = _bases(j, r, fr)
     elastic = unloading == ELASTIC
     sign_law = unloading == PAPER_SIGN
     n_rare = 0
@@ -336,10 +336,7 @@ def _one_way_lanes(Q, ST, MS, j, r, fr, unloading, inv_vs, inv_dt, t):
 def _prandtl_lanes(Q, ST, MS, j, r, fr, inv_dt, t):
     """`lms.kernel.prandtl_step` and the beyond-L split of member j in every lane."""
     W = _U
-    q = np.uint64(j * N_PARAMS * LANES)
-    s = np.uint64(j * N_ROWS * LANES)
-    xr = np.uint64(r * N_MASS_ROWS * LANES) + X_ * W
-    xf = np.uint64(fr * N_MASS_ROWS * LANES) + X_ * W
+    q, s, xr, xf = _bases(j, r, fr)
     n_rare = 0
     for k in range(W):
         dp, ds, l, fp, fs = Q[q + DP * W + k], Q[q + DS * W + k], Q[q + L * W + k], Q[q + FP * W + k], Q[q + FS * W + k]
@@ -398,10 +395,7 @@ def _prandtl_lanes(Q, ST, MS, j, r, fr, inv_dt, t):
 def _clipped_lanes(Q, ST, MS, j, r, fr, inv_dt, t):
     """The common part of `lms.kernel.clipped_step` and the beyond-L split of member j in every lane."""
     W = _U
-    q = np.uint64(j * N_PARAMS * LANES)
-    s = np.uint64(j * N_ROWS * LANES)
-    xr = np.uint64(r * N_MASS_ROWS * LANES) + X_ * W
-    xf = np.uint64(fr * N_MASS_ROWS * LANES) + X_ * W
+    q, s, xr, xf = _bases(j, r, fr)
     n_rare = 0
     for k in range(W):
         dp, ds, l, fp, fs = Q[q + DP * W + k], Q[q + DS * W + k], Q[q + L * W + k], Q[q + FP * W + k], Q[q + FS * W + k]
@@ -469,29 +463,9 @@ def _emit(k, lo, n_designs, MS, ST, LS, nf, nm, scalars, M, v_min, v_end):
 
 
 @njit(cache=True, error_model="numpy")
-def _record(row, t, MS, ST, LS, Q, two, nf, nm, lo, n_designs, full, keep, acc_out,
-            t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec, wb_rec, z_rec, b_rec):
-    """Write one history row: the whole of lane 0 (a single run), and the kept accelerations of every lane."""
+def _record(row, MS, LS, lo, n_designs, keep, acc_out):
+    """Write one history row: the kept accelerations of every live lane."""
     W = _U
-    if full and LS[ALIVE_ * W] != 0.0:
-        t_rec[row] = t
-        for i in range(nf):
-            m = np.uint64(i * N_MASS_ROWS * LANES)
-            x_rec[row, i] = MS[m + X_ * W]
-            v_rec[row, i] = MS[m + V_ * W]
-            a_rec[row, i] = MS[m + A_ * W]
-        for j in range(nm):
-            s = np.uint64(j * N_ROWS * LANES)
-            q = np.uint64(j * N_PARAMS * LANES)
-            dj = ST[s + D_ * W]
-            d_rec[row, j] = dj
-            f_rec[row, j] = ST[s + F_ * W]
-            w_rec[row, j] = ST[s + WK_ * W]
-            wb_rec[row, j] = ST[s + WB_ * W]
-            a = abs(dj) if two[j] else dj
-            z_rec[row, j] = 0 if a <= 0.0 else (1 if a <= Q[q + DP * W] else (2 if a <= Q[q + DS * W] else
-                                                                            (3 if a <= Q[q + L * W] else 4)))
-        b_rec[row] = LS[BAR_ * W]
     for k in range(W):
         i_design = lo + np.int64(k)
         if LS[ALIVE_ * W + k] != 0.0 and i_design < n_designs:
@@ -512,11 +486,7 @@ def run_lanes(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_wa
     `run_single` bit for bit.
     """
     n_designs = P.shape[0]
-    no_rows = np.empty(0)
-    no_rows2 = np.empty((0, 0))
-    no_zones = np.empty((0, 0), dtype=np.int8)
     n_blocks = (n_designs + LANES - 1) // LANES
     for b in prange(n_blocks):
         _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, inv_vs, dt, n_steps,
-               record_every, b * LANES, keep, acc_out, no_rows, no_rows2, no_rows2, no_rows2, no_rows2, no_rows2,
-               no_rows2, no_rows2, no_zones, no_rows, scalars, M, v_min, v_end)
+               record_every, b * LANES, keep, acc_out, scalars, M, v_min, v_end)

@@ -125,16 +125,20 @@ def at_its_step(design, options):
     return dataclasses.replace(options, dt_s=dt, record_every=every)
 
 
-def check_step(design, options, tuning=None, table=None):
-    """Raise ValueError if ``options.dt_s`` is too coarse for an explicit law (see `step_limits`)."""
+def too_coarse(options, law, limit):
+    """Why ``options.dt_s`` is too coarse for one of the `step_limits` laws, as one sentence."""
     remedies = {"the stiffest member": "velocity Verlet's stability, omega dt <= 1: these masses are too light "
                                        "for these members",
                 "unloading='paper-sign'": f"or a larger sign_velocity_mps than {options.sign_velocity_mps:g} m/s",
                 "bottoming='stack'": f"or a softer stack than stack_stiffness_npm = {options.stack_stiffness_npm:g} N/m"}
+    return f"dt_s = {options.dt_s:g} s is too coarse for {law}: expected dt_s <= {limit:.3g} s ({remedies[law]})"
+
+
+def check_step(design, options, tuning=None, table=None):
+    """Raise ValueError if ``options.dt_s`` is too coarse for an explicit law (see `step_limits`)."""
     for law, limit in step_limits(design, options, tuning, table).items():
         if options.dt_s > limit:
-            raise ValueError(f"dt_s = {options.dt_s:g} s is too coarse for {law}: expected dt_s <= {limit:.3g} s "
-                             f"({remedies[law]})")
+            raise ValueError(too_coarse(options, law, limit))
 
 
 def _arrays(design, options):
@@ -276,14 +280,8 @@ def _batch(designs, options, keep):
     for i, design in enumerate(designs):
         if _signature(design) != signature:
             raise ValueError(f"design {i} has another topology than design 0: a batch shares masses and members")
-    P, limit = _tables(first, designs, options)
+    P, failure = _tables(first, designs, options)
     mass = np.array([[m.mass_kg for m in d.masses] for d in designs], dtype=float)[:, free]
-    failure = [""] * len(designs)
-    for i in np.flatnonzero(options.dt_s > limit):  # a step too coarse for a design's explicit laws: flagged, not run
-        try:
-            check_step(designs[i], options)
-        except ValueError as error:
-            failure[i] = str(error)
     ran = np.array([not f for f in failure])
     v0, e0, contact = (np.array([getattr(d, a) for d in designs], dtype=float)
                        for a in ("v0_mps", "initial_energy_j", "contact_loss_j"))
@@ -312,29 +310,28 @@ def _batch(designs, options, keep):
 
 
 def _tables(first, designs, options):
-    """The member tables of designs of one topology, built at once, and the largest step each allows.
+    """The member tables of designs of one topology, built at once, and why a design may not run.
 
-    Each table equals `member_table` of its design bit for bit; the limit is the least of
-    `step_limits` (a design it flags is checked again alone, for its message).
+    Each table equals `member_table` of its design bit for bit; a design whose step is too coarse
+    for an explicit law (`step_limits`, computed for all at once) gets `check_step`'s message.
 
     Returns
     -------
     P : ndarray
         (n_designs, n_members, layout.N_PARAMS)
-    limit : ndarray
-        (n_designs,) [s]
+    failure : list of str
+        Per design, "" or why it is not run.
     """
-    from .sweep import _Batch, _inverse_masses, _law_limits, _member_tables
+    from .sweep import _Batch, _law_limits, _member_tables
 
     batch = _Batch.of_designs(designs)
     rows = np.arange(len(designs))
     P, fs, fp = _member_tables(first, batch, rows, options)
-    with np.errstate(divide="ignore"):
-        omega = np.sqrt(np.max(_verlet_slopes(P) * _inverse_masses(first, batch, rows), axis=1, initial=0.0))
-        limit = np.where(omega > 0.0, 1.0 / omega, np.inf)
-    for law_limit in _law_limits(first, batch, rows, options, fs, fp).values():
-        limit = np.minimum(limit, law_limit)
-    return P, limit
+    failure = [""] * len(designs)
+    for law, limit in _law_limits(first, batch, rows, options, P, fs, fp).items():
+        for i in np.flatnonzero(options.dt_s > limit):
+            failure[i] = failure[i] or too_coarse(options, law, float(limit[i]))
+    return P, failure
 
 
 def summary_frame(design, out, lengths, e0, failure=None):

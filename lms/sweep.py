@@ -52,9 +52,9 @@ import numpy as np
 
 from . import design as _design
 from . import layout
-from .dataset import PAPER_DATASET, load_dataset, problems_message
+from .dataset import PAPER_DATASET, ProblemsError, load_dataset
 from .options import Options
-from .simulate import STACK_STEPS_PER_RADIAN, run_arrays, summary_frame
+from .simulate import STACK_STEPS_PER_RADIAN, run_arrays, summary_frame, too_coarse
 from .tuning import steady_force
 
 # Parameter kinds: what they apply to ("member", "mass" or the "design"), the field of
@@ -95,10 +95,10 @@ _VECTOR_RULES = {
 }
 
 # Chunking: a chunk is one task (Dask) and one part file. Single-thread cost of the batch kernel
-# per member and step (the README's 0.85 ms per 15,000-step, 8-member design on 2 threads); every
+# per member and step (lms.lanes: about 40 ns a design-step of 8 members on one thread); every
 # task is sized to run at least MIN_TASK_S on one thread, and a sweep is cut into at least
 # MIN_CHUNKS chunks (at most MAX_CHUNK designs each, unless the cost rule asks for more).
-COST_PER_MEMBER_STEP_S = 1.5e-8
+COST_PER_MEMBER_STEP_S = 5e-9
 MIN_TASK_S = 0.1
 MIN_CHUNKS = 32
 MAX_CHUNK = 4096
@@ -129,13 +129,14 @@ class SpaceProblem:
         return f"{', '.join(where)}{value}: expected {self.expected}"
 
 
-class SpaceError(ValueError):
+class SpaceError(ProblemsError):
     """A space file failed validation; `problems` lists every bad entry."""
+
+    kind = "space"
 
     def __init__(self, path, problems):
         self.path = str(path)
-        self.problems = list(problems)
-        super().__init__(problems_message("space", self.path, self.problems))
+        super().__init__(self.path, problems)
 
 
 @dataclass(frozen=True)
@@ -635,9 +636,11 @@ def _tuned(batch, rows):
     gamma = batch.gamma[rows][:, None]
     v0 = batch.v0[rows]
     fs = np.empty_like(m["energy_index"])
-    # lms.tune squares a Python float; grouping rows by V0 keeps that exact arithmetic
-    for v in np.unique(v0):
-        same = v0 == v
+    # lms.tune squares a Python float; grouping rows by V0 keeps that exact arithmetic (groups found by one
+    # sort, not one pass over the rows for each V0: a swept V0 has as many values as samples)
+    values, which = np.unique(v0, return_inverse=True)
+    groups = np.split(np.argsort(which, kind="stable"), np.cumsum(np.bincount(which, minlength=len(values)))[:-1])
+    for v, same in zip(values, groups):
         fs[same] = steady_force(m["energy_index"][same], m["crush_length_m"][same], m["p"][same], m["q"][same],
                                 m["s"][same], total[same], float(v), gamma[same])
     fp = m["s"] * fs
@@ -682,12 +685,17 @@ def _inverse_masses(design, batch, rows):
     return inv_r + inv_f
 
 
-def _law_limits(design, batch, rows, options, fs, fp):
-    """The step limits of lms.simulate.step_limits, per row: {law: (n_rows,) limit [s]}."""
-    limits = {}
-    if options.unloading != "paper-sign" and options.bottoming != "stack":
-        return limits
+def _law_limits(design, batch, rows, options, P, fs, fp):
+    """`lms.simulate.step_limits` of the given rows, vectorised: {law: (n_rows,) limit [s]}.
+
+    P, fs, fp : the rows' member tables and forces (`_member_tables`).
+    """
+    from .simulate import _verlet_slopes
+
     inverse = _inverse_masses(design, batch, rows)
+    with np.errstate(divide="ignore"):
+        omega = np.sqrt(np.max(_verlet_slopes(P) * inverse, axis=1, initial=0.0))
+        limits = {"the stiffest member": np.where(omega > 0.0, 1.0 / omega, np.inf)}
     if options.bottoming == "stack":
         largest = np.where(inverse > 0, inverse, -np.inf).max(axis=1)
         lightest = np.where(largest > 0, 1.0 / np.where(largest > 0, largest, 1.0), np.inf)
@@ -705,9 +713,9 @@ def _law_limits(design, batch, rows, options, fs, fp):
 def _step_limit(space, batch, rows):
     """The largest step [s] each of the rows allows under the space's options (inf if none limits it)."""
     rows = np.flatnonzero(rows)
-    _, fs, fp = _member_tables(space.design, batch, rows, space.options)
-    limits = _law_limits(space.design, batch, rows, space.options, fs, fp)
-    return np.min(np.stack(list(limits.values())), axis=0) if limits else np.full(len(rows), np.inf)
+    P, fs, fp = _member_tables(space.design, batch, rows, space.options)
+    limits = _law_limits(space.design, batch, rows, space.options, P, fs, fp)
+    return np.min(np.stack(list(limits.values())), axis=0)
 
 
 def evaluate(space, values, options=None, *, start=0):
@@ -746,13 +754,10 @@ def evaluate(space, values, options=None, *, start=0):
     failure = list(batch.reasons)
     rows = np.flatnonzero(batch.valid)
     P, fs, fp = _member_tables(space.design, batch, rows, options)
-    remedies = {"unloading='paper-sign'": f"or a larger sign_velocity_mps than {options.sign_velocity_mps:g} m/s",
-                "bottoming='stack'": f"or a softer stack than stack_stiffness_npm = {options.stack_stiffness_npm:g} N/m"}
     coarse = np.zeros(len(rows), dtype=bool)
-    for law, limit in _law_limits(space.design, batch, rows, options, fs, fp).items():
+    for law, limit in _law_limits(space.design, batch, rows, options, P, fs, fp).items():
         for r in np.flatnonzero((options.dt_s > limit) & ~coarse):
-            failure[rows[r]] = (f"dt_s = {options.dt_s:g} s is too coarse for {law}: expected dt_s <= "
-                                f"{float(limit[r]):.3g} s ({remedies[law]})")
+            failure[rows[r]] = too_coarse(options, law, float(limit[r]))
         coarse |= options.dt_s > limit
     total = _sequential_sum(batch.mass)
     barrier = _sequential_sum(batch.mass[:, [i for i, m in enumerate(space.design.masses) if m.at_barrier]])

@@ -128,3 +128,36 @@ def test_kept_accelerations_equal_the_single_run_history():
     designs = random_designs(7, lanes.LANES + 1)
     options = dataclasses.replace(options, dt_s=min(largest_step(d, options) for d in designs))
     assert_equal_runs(arrays(designs, options), options, keep=(1, 0))
+
+
+def test_failures_of_a_finite_ledger_and_of_a_whole_block():
+    options = lms.Options(t_end_s=0.03, unloading="rigid")
+    designs = random_designs(11, lanes.LANES + 3)
+    inputs = list(arrays(designs, options))
+    e0 = inputs[5] = inputs[5].copy()
+    e0[2] *= 1.05  # off by 5 %: a finite closure error above the 1 % limit, no mass above E0
+    e0[lanes.LANES:] *= 1.05  # every design of the second block fails: it stops early
+    scalars = assert_equal_runs(tuple(inputs), options, keep=(0,))
+    failed = ~np.isnan(scalars[:, layout.DIVERGED_T])
+    assert failed.tolist() == [i == 2 or i >= lanes.LANES for i in range(len(designs))]
+    assert np.isfinite(scalars[failed, layout.CLOSURE_MAX]).all()
+    assert (scalars[failed, layout.CLOSURE_MAX] > layout.DIVERGED_CLOSURE).all()
+
+
+@pytest.mark.parametrize("unloading,bottoming", [("paper-sign", "elastic"), ("elastic", "stack"), ("rigid", "stiff")])
+def test_a_batch_flags_the_designs_a_single_run_refuses(unloading, bottoming):
+    from lms.simulate import check_step, step_limits
+
+    options = lms.Options(unloading=unloading, bottoming=bottoming, t_end_s=0.002, stack_stiffness_npm=1e8)
+    designs = random_designs(5, 12)
+    limits = sorted(min(step_limits(d, options).values()) for d in designs)
+    options = dataclasses.replace(options, dt_s=limits[6])  # at one design's limit: some run, some are refused
+    frame = lms.simulate_batch(designs, options)
+    for design, (_, row) in zip(designs, frame.iterrows()):
+        try:
+            check_step(design, options)
+            expected = ""
+        except ValueError as error:
+            expected = str(error)
+        assert row["failure"] == expected
+    assert 0 < frame["failed"].sum() < len(designs)

@@ -383,7 +383,7 @@ def test_default_chunk_gives_tasks_of_at_least_100_ms_and_many_chunks():
     assert sweep.default_chunk(20_000, options, 8) == 625  # 32 chunks
     short = lms.Options(t_end_s=0.001)
     chunk = sweep.default_chunk(1_000_000, short, 8)
-    assert chunk * short.n_steps * 8 * sweep.COST_PER_MEMBER_STEP_S >= sweep.MIN_TASK_S > 4096 * 100 * 8 * 1.5e-8
+    assert chunk * short.n_steps * 8 * sweep.COST_PER_MEMBER_STEP_S >= sweep.MIN_TASK_S > 4096 * 100 * 8 * sweep.COST_PER_MEMBER_STEP_S
     assert 625 * per_design >= sweep.MIN_TASK_S
 
 
@@ -392,10 +392,11 @@ def test_default_chunk_gives_tasks_of_at_least_100_ms_and_many_chunks():
 def test_a_two_worker_local_cluster_gives_the_local_result_bit_for_bit(all_kinds, tmp_path):
     distributed = pytest.importorskip("distributed")
     space = all_kinds.with_options(t_end_s=0.02)
-    local = sweep.run_sweep(space, tmp_path / "local.parquet", 2048, seed=5, progress=False)
+    local = sweep.run_sweep(space, tmp_path / "local.parquet", 2048, seed=5, chunk=512, progress=False)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
-        remote = sweep.run_sweep(space, tmp_path / "dask.parquet", 2048, seed=5, scheduler=client, progress=False)
+        remote = sweep.run_sweep(space, tmp_path / "dask.parquet", 2048, seed=5, chunk=512, scheduler=client,
+                                 progress=False)
         assert sweep._threads_per_task(client) == max(1, (os.cpu_count() or 1) // 2)
     assert remote.chunks_run == local.chunks_run >= 4
     a, b = local.frame(), remote.frame()
