@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 
+from .layout import G
 from .result import BEYOND_LENGTH_WARNING
 from .study import DEFAULT_RULE, MODES, WEIGHTINGS, headline
 
@@ -141,7 +142,7 @@ def zone4_finding(study, design=None):
     if design is not None:
         travel, chain = body_travel_limit(design)
         if math.isfinite(travel) and travel > 0:
-            g = design.v0_mps ** 2 / (2 * travel * 9.80665)
+            g = design.v0_mps ** 2 / (2 * travel * G)
             parts.append(f"Inside their lengths the members let the body travel at most {travel:.2f} m (through "
                          f"{', '.join(chain)}): stopping {design.v0_mps:g} m/s in {travel:.2f} m takes at least {g:.1f} g "
                          "even with a perfectly square pulse.")

@@ -22,6 +22,14 @@ ZONE_NAMES = {0: "Z0 open", 1: "Z1 elastic", 2: "Z2 peak-to-steady", 3: "Z3 stea
 # idle, so such a result rests on a reading of zone 4 it does not give.
 CRUSH_RATIO_WARNING = 1.1
 BEYOND_LENGTH_WARNING = 0.05
+# Summary values closer than this count as equal, and are shown so: the energy sums carry rounding
+# noise (a front share of 1e-16 is a share of zero) that must neither be printed nor make a design "better".
+RESOLUTION = 1e-9
+
+
+def resolved(values):
+    """values rounded to `RESOLUTION` (+ 0.0: no negative zeros); scalars or arrays."""
+    return np.round(np.asarray(values, dtype=float) / RESOLUTION) * RESOLUTION + 0.0
 
 
 @dataclass(frozen=True)
@@ -214,8 +222,7 @@ class CrashResult:
             f"  energy-closure error    {n(s['energy_closure_error'], '8.1e')} of E0",
         ]
         for name, check in s["checks"].items():
-            # to 1e-9: a front share of 1.8e-16 is the rounding noise of energy sums, not a value
-            lines.append(f"  check {name:<22} limit {check['limit']:g}, value {n(round(check['value'], 9) + 0.0, '.4g')}: "
+            lines.append(f"  check {name:<22} limit {check['limit']:g}, value {n(float(resolved(check['value'])), '.4g')}: "
                          f"{'pass' if check['passed'] else 'FAIL'}")
         lines.append("")
         lines.append(f"  {'member':<20}{'lambda [-]':>11}{'absorbed [E0]':>15}{'beyond L [E0]':>15}{'max crush [m]':>15}"

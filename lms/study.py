@@ -97,10 +97,14 @@ def rank(table):
     for name, (_, smaller_is_better) in WEIGHTINGS.items():
         table[f"rank_{name}"] = table[name].rank(method="min", ascending=smaller_is_better).astype(int)
     table["mean_rank"] = table[[f"rank_{w}" for w in WEIGHTINGS]].mean(axis=1)
-    table["_beyond"] = table["beyond_length_energy_fraction"].round(BEYOND_DIGITS)
-    table["_clipped"] = table["two_way"] != "prandtl"
-    table = table.sort_values(["mean_rank", "_beyond", "_clipped"], kind="stable").reset_index(drop=True)
-    return table.drop(columns=["_beyond", "_clipped"])
+    return _ordered(table, "mean_rank").reset_index(drop=True)
+
+
+def _ordered(table, mean):
+    """The table sorted by the rule: its column `mean` (a mean rank), then less work beyond L, then Prandtl mounts."""
+    keys = table.assign(_beyond=table["beyond_length_energy_fraction"].round(BEYOND_DIGITS),
+                        _clipped=table["two_way"] != "prandtl")
+    return table.loc[keys.sort_values([mean, "_beyond", "_clipped"], kind="stable").index]
 
 
 def _score(evaluation):
@@ -155,10 +159,7 @@ class VariantStudy:
         rows = []
         for name in WEIGHTINGS:
             others = [f"rank_{w}" for w in WEIGHTINGS if w != name]
-            order = self.table.assign(mean=self.table[others].mean(axis=1), label=label,
-                                      _beyond=self.table["beyond_length_energy_fraction"].round(BEYOND_DIGITS),
-                                      _clipped=self.table["two_way"] != "prandtl")
-            first = order.sort_values(["mean", "_beyond", "_clipped"], kind="stable")["label"].iloc[0]
+            first = _ordered(self.table.assign(mean=self.table[others].mean(axis=1), label=label), "mean")["label"].iloc[0]
             rows.append({"change": f"without {name}", "rank": float(self.table[f"rank_{name}"].iloc[0]),
                          "first": first, "kept": first == best})
         for factor in INTERVAL_FACTORS:

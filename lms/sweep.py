@@ -54,6 +54,7 @@ from . import design as _design
 from . import layout
 from .dataset import PAPER_DATASET, ProblemsError, load_dataset
 from .options import Options
+from .result import resolved
 from .simulate import STACK_STEPS_PER_RADIAN, run_arrays, summary_frame, too_coarse
 from .tuning import steady_force
 
@@ -1128,7 +1129,7 @@ def pareto_front(frame, objectives=DEFAULT_OBJECTIVES, *, limits=None, constrain
         Rows of `evaluate` / `read_sweep` (``lambda_sum`` and the per-member crush ratios).
     objectives : sequence of str
         Keys of `OBJECTIVE_SENSES`: front share is maximised, the others minimised; a body that
-        never stops counts as the worst stop time; values closer than `RESOLUTION` are equal.
+        never stops counts as the worst stop time; values closer than `lms.result.RESOLUTION` are equal.
     limits : lms.search.Limits, optional
         The constraints of the λ search (every member's crush ratio <= ``max_crush_ratio``, work
         beyond the crush lengths <= ``beyond_length_max`` of E0), applied through
@@ -1179,14 +1180,11 @@ def dominating(frame, point, objectives=DEFAULT_OBJECTIVES):
     return frame[better]
 
 
-# Objective values closer than this (in the objective's unit) count as equal: the energy sums carry
-# rounding noise (a front share of 1e-16 is a share of zero) that must not make a design "better".
-RESOLUTION = 1e-9
 
 
 def _minimised(frame, objectives):
     """Objective matrix to minimise: maximised objectives negated, NaN (never stopped) as +inf,
-    rounded to `RESOLUTION`."""
+    rounded to `lms.result.RESOLUTION`."""
     import pandas as pd
 
     if isinstance(frame, dict):
@@ -1196,7 +1194,7 @@ def _minimised(frame, objectives):
     columns = []
     for o in objectives:
         v = frame[o].to_numpy(dtype=float)
-        v = np.round(v / RESOLUTION) * RESOLUTION + 0.0
+        v = resolved(v)
         columns.append(np.where(np.isnan(v), np.inf, -v if OBJECTIVE_SENSES[o] == "max" else v))
     return np.column_stack(columns) if columns else np.empty((len(frame), 0))
 

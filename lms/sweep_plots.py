@@ -9,6 +9,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from . import palette
+from .result import resolved
 
 LABELS = {
     "peak_body_decel_g": "peak body decel. [g]",
@@ -134,10 +135,9 @@ def pareto_plot(feasible, front, x="peak_body_decel_g", y="front_share", color="
     """Designs meeting the constraints (grey), the front (coloured by `color`) and one design (a star)."""
     fig, ax = _axes(ax)
 
-    # drawn as the front is computed: to 1e-9, so that rounding noise of the energy sums
+    # drawn as the front is computed (`lms.result.resolved`), so that rounding noise of the energy sums
     # (a front share of ±1e-16) is not drawn as a spread
-    def shown(values):
-        return np.round(np.asarray(values, dtype=float), 9) + 0.0  # + 0.0: no negative zeros
+    shown = resolved
 
     ax.scatter(shown(feasible[x]), shown(feasible[y]), s=4, color="0.75", linewidths=0,
                label=f"meets the constraints ({len(feasible):,})")
