@@ -133,6 +133,8 @@ def test_closure_and_passivity(dataset, mode, unloading, bottoming, two_way):
     h = result.history
     e0 = result.e0_j
     for member in result.design.member_ids:
+        if jumps(result, member)[-1] == 0.0:  # a law without jumps: no slack beyond rounding
+            assert h[f"work_{member}_J"].min() >= -PASSIVE_TOL * e0, member
         # the beyond-length work is a part of the member's work, booked only while |d| > L
         beyond = h[f"work_beyond_length_{member}_J"].to_numpy()
         reach = h[f"deformation_{member}_m"].abs() if design.member(member).two_way else h[f"deformation_{member}_m"]
