@@ -71,8 +71,7 @@ def step_limits(design, options, tuning=None, table=None):
     limits = {}
     tuning = tune(design) if tuning is None else tuning
     free, rear, front = design.topology()
-    m = np.array([design.masses[i].mass_kg for i in free])
-    inverse = np.array([(1.0 / m[r] if r >= 0 else 0.0) + (1.0 / m[f] if f >= 0 else 0.0) for r, f in zip(rear, front)])
+    m, inverse = _reduced(design)
     # velocity Verlet is stable for omega dt < 2; ask for half of that on the stiffest member's lightest
     # reduced mass, its elastic or bottoming slope whichever is steeper (the stack has its own limit)
     P = member_table(design, options, tuning) if table is None else table
@@ -100,14 +99,20 @@ def _verlet_slopes(P):
                     np.maximum.reduce([P[..., layout.K], P[..., layout.KB], P[..., layout.KUB]]))
 
 
+def _reduced(design):
+    """The moving masses [kg], and 1/m_rear + 1/m_front each member sees (0 for a barrier end) [1/kg]."""
+    free, rear, front = design.topology()
+    m = np.array([design.masses[i].mass_kg for i in free])
+    return m, np.array([(1.0 / m[r] if r >= 0 else 0.0) + (1.0 / m[f] if f >= 0 else 0.0) for r, f in zip(rear, front)])
+
+
 def stiffest_member(design, options):
     """The member that sets Verlet's step limit: (member id, its slope [N/m], masses it joins [kg])."""
     free, rear, front = design.topology()
-    m = [design.masses[i].mass_kg for i in free]
-    inverse = np.array([(1.0 / m[r] if r >= 0 else 0.0) + (1.0 / m[f] if f >= 0 else 0.0) for r, f in zip(rear, front)])
+    m, inverse = _reduced(design)
     slope = _verlet_slopes(member_table(design, options, tune(design)))
     j = int(np.argmax(slope * inverse))
-    joined = {design.masses[free[i]].id: m[i] for i in (rear[j], front[j]) if i >= 0}
+    joined = {design.masses[free[i]].id: float(m[i]) for i in (rear[j], front[j]) if i >= 0}
     return design.members[j].id, float(slope[j]), joined
 
 
