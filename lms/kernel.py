@@ -22,9 +22,9 @@ split at L, with the law's force at L on the far side.
 `run_single` steps one design; a batch is stepped by `lms.lanes`, designs side by
 side in vector lanes, with the laws below as selects and the rare pieces booked by
 `member_rare`, so that a batch row equals the single run bit for bit. A
-step of a member is split in two: `member_common`, the force and the
-trapezoidal work every step needs, and `member_rare`, the exact pieces of the
-few steps that engage or let go, cross the crushable length, bear on a solid
+step of a member is split in two: `one_way_common` or `two_way_common`, the force
+and the trapezoidal work every step needs, and `member_rare`, the exact pieces of
+the few steps that engage or let go, cross the crushable length, bear on a solid
 stack or move a clipped mount along a bound. A member's parameters travel as a tuple of
 floats (`params`), its state as plain numbers: no array views in the hot loop.
 
@@ -88,7 +88,7 @@ def envelope_work(d, p):
 
 # -- one-way members ------------------------------------------------------------------------------
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def one_way_force(d, rate, p, dmax, unloading, inv_vs):
     """Force of a one-way member at d [N], given its largest deformation before this step.
 
@@ -223,7 +223,7 @@ def prandtl_force(d, d_old, f_old, zc, zt, p):
     return trial + spring, 0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def prandtl_step(d, d_old, f_old, zc, zt, p):
     """Force [N], new sets zc, zt [m] and exact work [J] of a Prandtl member over one step.
 
@@ -325,11 +325,19 @@ def _stack_work(d_old, d_new, f_old, f_new, rate, p, dmax_old, unloading, inv_vs
     return inside + beyond, beyond
 
 
-# Inlined into both drivers: a call boundary passing the parameter tuple costs more than the member's
-# law (benchmarks/kernel_speed.py); the laws below it are left to LLVM's own inlining.
+# Inlined into the step loop, with the force laws they call (one_way_force, prandtl_step, which are
+# inlined wherever they are called): a call boundary passing the parameter tuple costs more than the
+# member's law (run_single: 152 against 88 ns a step when LLVM was left to inline those two, which it
+# did not).
+# Each returns what every step needs; where `rare` is true the step engages or lets go, crosses L,
+# bears on a solid stack or moves a clipped mount along a bound, and its work must come from
+# `member_rare`.
 @njit(cache=True, error_model="numpy", inline="always")
 def two_way_common(d_new, p, d_old, f_old, zc, zt, two_way):
-    """`member_common` of a two-way member: (force, zc, zt, work, beyond-L work, rare)."""
+    """A two-way member stepped from (d_old, f_old, sets zc, zt) to d_new.
+
+    Returns (force [N], zc, zt [m], work, beyond-L work [J], rare).
+    """
     if two_way == PRANDTL:
         f_new, zc_new, zt_new, w = prandtl_step(d_new, d_old, f_old, zc, zt, p)
         rare = False
@@ -352,7 +360,10 @@ def two_way_common(d_new, p, d_old, f_old, zc, zt, two_way):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def one_way_common(d_new, rate, p, d_old, f_old, dmax, unloading, inv_vs):
-    """`member_common` of a one-way member: (force, work, beyond-L work, rare)."""
+    """A one-way member stepped from (d_old, f_old, largest deformation dmax) to d_new.
+
+    Returns (force [N], work, beyond-L work [J], rare).
+    """
     f_new = one_way_force(d_new, rate, p, dmax, unloading, inv_vs)
     w = 0.5 * (f_old + f_new) * (d_new - d_old)
     out_old = d_old > p[L]
@@ -362,26 +373,12 @@ def one_way_common(d_new, rate, p, d_old, f_old, dmax, unloading, inv_vs):
     return f_new, w, wb, rare
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def member_common(d_new, rate, p, d_old, f_old, dmax, zc, zt, unloading, two_way, inv_vs):
-    """One member stepped from (d_old, f_old, largest deformation dmax, sets zc, zt) to d_new.
-
-    The part of a step every step needs: returns (force [N], new dmax, zc, zt [m], work
-    of the step, the part of it beyond L [J], rare). Where `rare` is true the step engages or lets
-    go, crosses L, bears on a solid stack or moves a clipped mount along a bound, and its work must
-    come from `member_rare`.
-    """
-    dmax_new = d_new if d_new > dmax else dmax
-    if p[TWO] > 0.0:
-        f_new, zc, zt, w, wb, rare = two_way_common(d_new, p, d_old, f_old, zc, zt, two_way)
-    else:
-        f_new, w, wb, rare = one_way_common(d_new, rate, p, d_old, f_old, dmax, unloading, inv_vs)
-    return f_new, dmax_new, zc, zt, w, wb, rare
-
-
 @njit(cache=True, error_model="numpy")
 def member_rare(d_new, rate, p, d_old, f_old, dmax, zc, zt, unloading, two_way, inv_vs, f_new, w):
-    """The exact work [J] of a `member_common` step flagged rare, and its part beyond L: (w, wb)."""
+    """The exact work [J] of a step `one_way_common` or `two_way_common` flagged rare, and its part beyond L.
+
+    Returns (w, wb).
+    """
     if p[TWO] > 0.0:
         if two_way == CLIPPED:
             _, w = clipped_step(d_new, d_old, f_old, p)
@@ -443,9 +440,21 @@ def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_w
     n_members = P.shape[0]
     half_dt = 0.5 * dt
     inv_dt = 1.0 / dt
-    x = np.zeros(n_free)
-    v = np.full(n_free, v0)
-    acc = np.zeros(n_free)
+    # the barrier as one more mass, at x = 0 with 1 / m = 0: every member reads and loads two masses
+    # without a branch (what it adds to the barrier's slot is never read)
+    # (plain loops, not np.where or slices: each numpy function compiled in here costs the first run seconds)
+    x = np.zeros(n_free + 1)
+    v = np.zeros(n_free + 1)
+    acc = np.zeros(n_free + 1)
+    im = np.zeros(n_free + 1)
+    for i in range(n_free):
+        v[i] = v0
+        im[i] = inv_mass[i]
+    r_of = np.empty(n_members, np.int64)
+    f_of = np.empty(n_members, np.int64)
+    for j in range(n_members):
+        r_of[j] = rear[j] if rear[j] >= 0 else n_free
+        f_of[j] = front[j] if front[j] >= 0 else n_free
     d = np.empty(n_members)
     f = np.zeros(n_members)
     dmax = np.empty(n_members)
@@ -456,13 +465,13 @@ def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_w
     for j in range(n_members):
         d[j] = -P[j, C]  # every mass starts at x = 0
         dmax[j] = d[j]
-        M[j, MAX_D] = d[j]
         M[j, MAX_REACH] = abs(d[j]) if P[j, TWO] > 0.0 else d[j]
-        M[j, CONSUMED_T] = np.nan
+        # consumption is looked for on the rare steps, which every crossing of L is; a two-way member
+        # whose clearance exceeds L starts beyond it (a one-way member starts at d = -clearance <= 0)
+        M[j, CONSUMED_T] = 0.0 if M[j, MAX_REACH] > P[j, L] else np.nan
         M[j, WORK_MIN] = 0.0
     for i in range(n_free):
         v_min[i] = v0
-    barrier = 0.0
     stop_t = np.nan
     peak = -np.inf
     peak_t = 0.0
@@ -470,7 +479,7 @@ def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_w
     diverged_t = np.nan
     recording = t_rec.shape[0] > 0
     if recording:
-        _record(0, 0.0, x, v, acc, d, f, w, wb, barrier, P, t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec,
+        _record(0, 0.0, x, v, acc, d, f, w, wb, rear, front, P, t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec,
                 wb_rec, z_rec, b_rec)
     countdown = record_every
     for step in range(1, n_steps + 1):
@@ -480,40 +489,45 @@ def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_w
             v[i] += half_dt * acc[i]
             x[i] += dt * v[i]
             acc[i] = 0.0
-        barrier = 0.0
         for j in range(n_members):
             p = params(P, j)
-            xr = x[rear[j]] if rear[j] >= 0 else 0.0
-            xf = x[front[j]] if front[j] >= 0 else 0.0
-            d_new = xr - xf - p[C]
-            rate = (d_new - d[j]) * inv_dt
-            force, dm, zcj, ztj, dw, dwb, rare = member_common(d_new, rate, p, d[j], f[j], dmax[j], zc[j], zt[j],
-                                                               unloading, two_way, inv_vs)
-            if rare:
-                dw, dwb = member_rare(d_new, rate, p, d[j], f[j], dmax[j], zc[j], zt[j], unloading, two_way, inv_vs,
-                                      force, dw)
-            dmax[j] = dm
-            zc[j] = zcj
-            zt[j] = ztj
+            rj = r_of[j]
+            fj = f_of[j]
+            d_new = x[rj] - x[fj] - p[C]
+            d_old = d[j]
+            f_old = f[j]
+            dmax_old = dmax[j]
+            rate = (d_new - d_old) * inv_dt
+            # a one-way member has no sets to read or write, nor a reach other than its largest deformation
+            if p[TWO] > 0.0:
+                zc_old = zc[j]
+                zt_old = zt[j]
+                force, zcj, ztj, dw, dwb, rare = two_way_common(d_new, p, d_old, f_old, zc_old, zt_old, two_way)
+                if rare:
+                    dw, dwb = member_rare(d_new, rate, p, d_old, f_old, dmax_old, zc_old, zt_old, unloading, two_way,
+                                          inv_vs, force, dw)
+                    if abs(d_new) > p[L] and np.isnan(M[j, CONSUMED_T]):  # a step that crosses L is a rare one
+                        M[j, CONSUMED_T] = t
+                zc[j] = zcj
+                zt[j] = ztj
+                reach = abs(d_new)
+                if reach > M[j, MAX_REACH]:
+                    M[j, MAX_REACH] = reach
+            else:
+                force, dw, dwb, rare = one_way_common(d_new, rate, p, d_old, f_old, dmax_old, unloading, inv_vs)
+                if rare:
+                    dw, dwb = member_rare(d_new, rate, p, d_old, f_old, dmax_old, 0.0, 0.0, unloading, two_way,
+                                          inv_vs, force, dw)
+                    if d_new > p[L] and np.isnan(M[j, CONSUMED_T]):
+                        M[j, CONSUMED_T] = t
+            # the largest deformation, also the summary's (and a one-way member's reach), written at the end
+            dmax[j] = d_new if d_new > dmax_old else dmax_old
             w[j] += dw
             wb[j] += dwb
             f[j] = force
             d[j] = d_new
-            if rear[j] >= 0:
-                acc[rear[j]] -= force * inv_mass[rear[j]]
-            else:
-                barrier -= force
-            if front[j] >= 0:
-                acc[front[j]] += force * inv_mass[front[j]]
-            else:
-                barrier += force
-            reach = abs(d_new) if p[TWO] > 0.0 else d_new
-            if d_new > M[j, MAX_D]:
-                M[j, MAX_D] = d_new
-            if reach > M[j, MAX_REACH]:
-                M[j, MAX_REACH] = reach
-            if reach >= p[L] and np.isnan(M[j, CONSUMED_T]):
-                M[j, CONSUMED_T] = t
+            acc[rj] -= force * im[rj]
+            acc[fj] += force * im[fj]
         for i in range(n_free):
             v[i] += half_dt * acc[i]
             if v[i] < v_min[i]:
@@ -532,7 +546,7 @@ def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_w
                 diverged_t = t
                 break
             if recording:
-                _record(step // record_every, t, x, v, acc, d, f, w, wb, barrier, P, t_rec, x_rec, v_rec, a_rec,
+                _record(step // record_every, t, x, v, acc, d, f, w, wb, rear, front, P, t_rec, x_rec, v_rec, a_rec,
                         d_rec, f_rec, w_rec, wb_rec, z_rec, b_rec)
     ke = 0.0
     for i in range(n_free):
@@ -545,6 +559,9 @@ def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_w
     scalars[CLOSURE_MAX] = closure_max
     scalars[DIVERGED_T] = diverged_t
     for j in range(n_members):
+        M[j, MAX_D] = dmax[j]
+        if not P[j, TWO] > 0.0:
+            M[j, MAX_REACH] = dmax[j]
         M[j, WORK_END] = w[j]
         M[j, WORK_BEYOND_END] = wb[j]
 
@@ -558,7 +575,7 @@ def _closure(v, inv_mass, w, e0, contact, M, closure_max):
     the ledger says.
     """
     total = contact
-    for i in range(v.shape[0]):
+    for i in range(inv_mass.shape[0]):
         ke = 0.5 * v[i] * v[i] / inv_mass[i]
         total += ke
         if ke > (1.0 + DIVERGED_CLOSURE) * e0:
@@ -572,20 +589,25 @@ def _closure(v, inv_mass, w, e0, contact, M, closure_max):
 
 
 @njit(cache=True, error_model="numpy")
-def _record(row, t, x, v, acc, d, f, w, wb, barrier, P, t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec, wb_rec,
+def _record(row, t, x, v, acc, d, f, w, wb, rear, front, P, t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec, wb_rec,
             z_rec, b_rec):
-    """Write one history row."""
+    """Write one history row (x, v, acc may carry a barrier slot past the free masses)."""
     t_rec[row] = t
-    for i in range(x.shape[0]):
+    for i in range(x_rec.shape[1]):
         x_rec[row, i] = x[i]
         v_rec[row, i] = v[i]
         a_rec[row, i] = acc[i]
+    barrier = 0.0  # summed in the members' order, as the step loop once did
     for j in range(d.shape[0]):
         d_rec[row, j] = d[j]
         f_rec[row, j] = f[j]
         w_rec[row, j] = w[j]
         wb_rec[row, j] = wb[j]
         z_rec[row, j] = zone(d[j], params(P, j))
+        if rear[j] < 0:
+            barrier -= f[j]
+        if front[j] < 0:
+            barrier += f[j]
     b_rec[row] = barrier
 
 
@@ -593,7 +615,7 @@ def compiled(dispatcher):
     """True if a kernel function is compiled in this process or cached on disk (its first call is quick)."""
     from pathlib import Path
 
-    if dispatcher.signatures:
+    if dispatcher.overloads:  # cheaper to ask than `signatures`, which lists them
         return True
     module = dispatcher.py_func.__module__.rsplit(".", 1)[-1]
     name = dispatcher.py_func.__name__

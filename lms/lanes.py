@@ -77,9 +77,9 @@ def _h(d, k, l, kub):
 # one pointer: nothing to rule out about aliasing, and the loop runs on vector registers.
 # Member rows, ST[(j * N_ROWS + row) * LANES + lane]: the state, the summary, and a step's scratch
 # (the values before the step, for the exact pieces of a rare step).
-D_, F_, DMAX_, ZC_, ZT_, WK_, WB_, MXD_, MXR_, CONS_, WMIN_, DO_, FO_, DMO_, ZCO_, ZTO_, RATE_, DW_, WKO_, WBO_, \
-    RARE_ = (np.uint64(r) for r in range(21))
-N_ROWS = 21
+D_, F_, DMAX_, ZC_, ZT_, WK_, WB_, MXR_, CONS_, WMIN_, DO_, FO_, DMO_, ZCO_, ZTO_, DW_, RARE_ = \
+    (np.uint64(r) for r in range(17))
+N_ROWS = 17
 # Mass rows, MS[(i * N_MASS_ROWS + row) * LANES + lane]; the barrier is the last mass, at x = 0 with 1/m = 0.
 X_, V_, A_, IM_, VMIN_ = (np.uint64(r) for r in range(5))
 N_MASS_ROWS = 5
@@ -133,9 +133,9 @@ def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, 
             d0 = -Q[np.uint64(j * N_PARAMS * LANES) + C * W + k]  # every mass starts at x = 0
             ST[s + D_ * W + k] = d0
             ST[s + DMAX_ * W + k] = d0
-            ST[s + MXD_ * W + k] = d0
-            ST[s + MXR_ * W + k] = abs(d0) if two[j] else d0
-            ST[s + CONS_ * W + k] = np.nan
+            ST[s + MXR_ * W + k] = abs(d0)  # a one-way member's reach is its largest deformation (DMAX_)
+            ST[s + CONS_ * W + k] = 0.0 if (two[j] and abs(d0) > Q[np.uint64(j * N_PARAMS * LANES) + L * W + k]) \
+                else np.nan  # as run_single: a two-way member may start beyond L
     n_alive = LANES
     kept = keep.shape[0] > 0
     if kept:
@@ -155,22 +155,21 @@ def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, 
                 MS[m + A_ * W + k] = 0.0
         for j in range(nm):
             if two[j] and two_way == PRANDTL:
-                n_rare = _prandtl_lanes(Q, ST, MS, j, rr[j], ff[j], inv_dt, t)
+                n_rare = _prandtl_lanes(Q, ST, MS, j, rr[j], ff[j])
             elif two[j]:
-                n_rare = _clipped_lanes(Q, ST, MS, j, rr[j], ff[j], inv_dt, t)
+                n_rare = _clipped_lanes(Q, ST, MS, j, rr[j], ff[j])
             else:
-                n_rare = _one_way_lanes(Q, ST, MS, j, rr[j], ff[j], unloading, inv_vs, inv_dt, t)
+                n_rare = _one_way_lanes(Q, ST, MS, j, rr[j], ff[j], unloading, inv_vs, inv_dt)
             if n_rare > 0:
-                _rare_lanes(Q, ST, j, unloading, two_way, inv_vs)
+                _rare_lanes(Q, ST, j, unloading, two_way, inv_vs, inv_dt, t)
+            # both ends in one loop; what a barrier end (1/m = 0) gets is never read
             s = np.uint64(j * N_ROWS * LANES)
-            if rear[j] >= 0:  # the barrier's reaction is not kept: a batch records no history of it
-                m = np.uint64(rr[j] * N_MASS_ROWS * LANES)
-                for k in range(W):
-                    MS[m + A_ * W + k] -= ST[s + F_ * W + k] * MS[m + IM_ * W + k]
-            if front[j] >= 0:
-                m = np.uint64(ff[j] * N_MASS_ROWS * LANES)
-                for k in range(W):
-                    MS[m + A_ * W + k] += ST[s + F_ * W + k] * MS[m + IM_ * W + k]
+            mr = np.uint64(rr[j] * N_MASS_ROWS * LANES)
+            mf = np.uint64(ff[j] * N_MASS_ROWS * LANES)
+            for k in range(W):
+                force = ST[s + F_ * W + k]
+                MS[mr + A_ * W + k] -= force * MS[mr + IM_ * W + k]
+                MS[mf + A_ * W + k] += force * MS[mf + IM_ * W + k]
         for i in range(nf):
             m = np.uint64(i * N_MASS_ROWS * LANES)
             for k in range(W):
@@ -195,7 +194,7 @@ def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, 
             for k in range(W):
                 if LS[ALIVE_ * W + k] != 0.0 and not LS[CLOS_ * W + k] <= DIVERGED_CLOSURE:  # NaN too: failed
                     LS[DIVT_ * W + k] = t
-                    _emit(k, lo, n_designs, MS, ST, LS, nf, nm, scalars, M, v_min, v_end)
+                    _emit(k, lo, n_designs, MS, ST, LS, nf, nm, two, scalars, M, v_min, v_end)
                     LS[ALIVE_ * W + k] = 0.0
                     n_alive -= 1
             if n_alive == 0:
@@ -204,11 +203,11 @@ def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, 
                 _record(step // record_every, MS, LS, lo, n_designs, keep, acc_out)
     for k in range(W):
         if LS[ALIVE_ * W + k] != 0.0:
-            _emit(k, lo, n_designs, MS, ST, LS, nf, nm, scalars, M, v_min, v_end)
+            _emit(k, lo, n_designs, MS, ST, LS, nf, nm, two, scalars, M, v_min, v_end)
 
 
 @njit(cache=True, error_model="numpy")
-def _rare_lanes(Q, ST, j, unloading, two_way, inv_vs):
+def _rare_lanes(Q, ST, j, unloading, two_way, inv_vs, inv_dt, t):
     """Book the exact work of member j's rare steps, lane by lane, with `lms.kernel.member_rare`."""
     W = _U
     q = np.uint64(j * N_PARAMS * LANES)
@@ -219,11 +218,17 @@ def _rare_lanes(Q, ST, j, unloading, two_way, inv_vs):
                  Q[q + FS * W + k], Q[q + K * W + k], Q[q + FB * W + k], Q[q + KB * W + k], Q[q + KUB * W + k],
                  Q[q + TWO * W + k], Q[q + STACK * W + k], Q[q + Z2S * W + k], Q[q + KS * W + k],
                  Q[q + YB * W + k], Q[q + INVK * W + k])
-            w, wb = member_rare(ST[s + D_ * W + k], ST[s + RATE_ * W + k], p, ST[s + DO_ * W + k],
+            d1 = ST[s + D_ * W + k]
+            d0 = ST[s + DO_ * W + k]
+            w, wb = member_rare(d1, (d1 - d0) * inv_dt, p, d0,
                                 ST[s + FO_ * W + k], ST[s + DMO_ * W + k], ST[s + ZCO_ * W + k], ST[s + ZTO_ * W + k],
                                 unloading, two_way, inv_vs, ST[s + F_ * W + k], ST[s + DW_ * W + k])
-            ST[s + WK_ * W + k] = ST[s + WKO_ * W + k] + w
-            ST[s + WB_ * W + k] = ST[s + WBO_ * W + k] + wb
+            ST[s + WK_ * W + k] += w  # the vector loop left a rare step's totals as they were
+            ST[s + WB_ * W + k] += wb
+            # a member is consumed the first step it passes L: a step that crosses L is a rare one
+            reach = abs(d1) if p[TWO] > 0.0 else d1
+            if reach > p[L] and np.isnan(ST[s + CONS_ * W + k]):
+                ST[s + CONS_ * W + k] = t
 
 
 @njit(cache=True, error_model="numpy")
@@ -263,26 +268,24 @@ def _bases(j, r, fr):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _book(ST, s, k, work, beyond, d, reach, length, t):
-    """Add a step's work to a member's, keeping the totals before it for a rare step; fold its summary."""
+def _book(ST, s, k, work, beyond, rare, two, reach):
+    """Add a step's work to a member's, unless the step is rare (`_rare_lanes` adds its exact work); fold its reach.
+
+    two : the member is two-way (a one-way member's reach is its largest deformation, kept in DMAX_).
+    """
     W = _U
     ST[s + DW_ * W + k] = work
     before = ST[s + WK_ * W + k]
-    ST[s + WKO_ * W + k] = before
-    ST[s + WK_ * W + k] = before + work
+    ST[s + WK_ * W + k] = before if rare else before + work
     before = ST[s + WB_ * W + k]
-    ST[s + WBO_ * W + k] = before
-    ST[s + WB_ * W + k] = before + beyond
-    mxd = ST[s + MXD_ * W + k]
-    ST[s + MXD_ * W + k] = d if d > mxd else mxd
-    mxr = ST[s + MXR_ * W + k]
-    ST[s + MXR_ * W + k] = reach if reach > mxr else mxr
-    cons = ST[s + CONS_ * W + k]
-    ST[s + CONS_ * W + k] = t if (reach >= length and np.isnan(cons)) else cons
+    ST[s + WB_ * W + k] = before if rare else before + beyond
+    if two:
+        mxr = ST[s + MXR_ * W + k]
+        ST[s + MXR_ * W + k] = reach if reach > mxr else mxr
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _one_way_lanes(Q, ST, MS, j, r, fr, unloading, inv_vs, inv_dt, t):
+def _one_way_lanes(Q, ST, MS, j, r, fr, unloading, inv_vs, inv_dt):
     """`lms.kernel.one_way_common` of member j in every lane: its new state, work, beyond-L work, rare."""
     W = _U
     q, s, xr, xf = _bases(j, r, fr)
@@ -322,18 +325,17 @@ def _one_way_lanes(Q, ST, MS, j, r, fr, unloading, inv_vs, inv_dt, t):
         ST[s + DO_ * W + k] = d0
         ST[s + FO_ * W + k] = f0
         ST[s + DMO_ * W + k] = dm0
-        ST[s + RATE_ * W + k] = rt
         ST[s + D_ * W + k] = d1
         ST[s + F_ * W + k] = force
         ST[s + DMAX_ * W + k] = d1 if d1 > dm0 else dm0
-        _book(ST, s, k, work, work if (out_old and out_new) else 0.0, d1, d1, l, t)
+        _book(ST, s, k, work, work if (out_old and out_new) else 0.0, rare, False, d1)
         ST[s + RARE_ * W + k] = 1.0 if rare else 0.0
         n_rare += 1 if rare else 0
     return n_rare
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _prandtl_lanes(Q, ST, MS, j, r, fr, inv_dt, t):
+def _prandtl_lanes(Q, ST, MS, j, r, fr):
     """`lms.kernel.prandtl_step` and the beyond-L split of member j in every lane."""
     W = _U
     q, s, xr, xf = _bases(j, r, fr)
@@ -378,21 +380,20 @@ def _prandtl_lanes(Q, ST, MS, j, r, fr, inv_dt, t):
         ST[s + DMO_ * W + k] = dm0
         ST[s + ZCO_ * W + k] = z_c
         ST[s + ZTO_ * W + k] = z_t
-        ST[s + RATE_ * W + k] = (d1 - d0) * inv_dt
         ST[s + D_ * W + k] = d1
         ST[s + F_ * W + k] = force
         ST[s + DMAX_ * W + k] = d1 if d1 > dm0 else dm0
         ST[s + ZC_ * W + k] = z_new if (yielded and compressive) else z_c
         ST[s + ZT_ * W + k] = z_new if (yielded and tensile) else z_t
-        _book(ST, s, k, work, work if (out_old and out_new and same_side) else 0.0, d1, abs(d1), l, t)
         rare = (out_old != out_new) or (out_old and out_new and not same_side)
+        _book(ST, s, k, work, work if (out_old and out_new and same_side) else 0.0, rare, True, abs(d1))
         ST[s + RARE_ * W + k] = 1.0 if rare else 0.0
         n_rare += 1 if rare else 0
     return n_rare
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _clipped_lanes(Q, ST, MS, j, r, fr, inv_dt, t):
+def _clipped_lanes(Q, ST, MS, j, r, fr):
     """The common part of `lms.kernel.clipped_step` and the beyond-L split of member j in every lane."""
     W = _U
     q, s, xr, xf = _bases(j, r, fr)
@@ -422,18 +423,17 @@ def _clipped_lanes(Q, ST, MS, j, r, fr, inv_dt, t):
         ST[s + DMO_ * W + k] = dm0
         ST[s + ZCO_ * W + k] = ST[s + ZC_ * W + k]
         ST[s + ZTO_ * W + k] = ST[s + ZT_ * W + k]
-        ST[s + RATE_ * W + k] = step * inv_dt
         ST[s + D_ * W + k] = d1
         ST[s + F_ * W + k] = force
         ST[s + DMAX_ * W + k] = d1 if d1 > dm0 else dm0
-        _book(ST, s, k, work, work if (out_old and out_new and same_side) else 0.0, d1, abs(d1), l, t)
+        _book(ST, s, k, work, work if (out_old and out_new and same_side) else 0.0, rare, True, abs(d1))
         ST[s + RARE_ * W + k] = 1.0 if rare else 0.0
         n_rare += 1 if rare else 0
     return n_rare
 
 
 @njit(cache=True, error_model="numpy")
-def _emit(k, lo, n_designs, MS, ST, LS, nf, nm, scalars, M, v_min, v_end):
+def _emit(k, lo, n_designs, MS, ST, LS, nf, nm, two, scalars, M, v_min, v_end):
     """Write lane k's summary into the batch's outputs (nothing for a lane that only fills a block)."""
     W = _U
     i_design = lo + np.int64(k)
@@ -454,8 +454,8 @@ def _emit(k, lo, n_designs, MS, ST, LS, nf, nm, scalars, M, v_min, v_end):
     scalars[i_design, DIVERGED_T] = LS[DIVT_ * W + k]
     for j in range(nm):
         s = np.uint64(j * N_ROWS * LANES)
-        M[i_design, j, MAX_D] = ST[s + MXD_ * W + k]
-        M[i_design, j, MAX_REACH] = ST[s + MXR_ * W + k]
+        M[i_design, j, MAX_D] = ST[s + DMAX_ * W + k]
+        M[i_design, j, MAX_REACH] = ST[s + (MXR_ if two[j] else DMAX_) * W + k]
         M[i_design, j, CONSUMED_T] = ST[s + CONS_ * W + k]
         M[i_design, j, WORK_END] = ST[s + WK_ * W + k]
         M[i_design, j, WORK_BEYOND_END] = ST[s + WB_ * W + k]

@@ -28,7 +28,8 @@ PEAK_G, PEAK_T, STOP_T, KE_END, CLOSURE_MAX, DIVERGED_T, N_SCALARS = 0, 1, 2, 3,
 DIVERGED_CLOSURE = 0.01
 
 # Per-member summary columns M[j, :]: largest deformation, largest |d| (one-way: largest d),
-# first time |d| reaches L (NaN if never), work at the end, work beyond L at the end, least work.
+# first time |d| (one-way: d) passes L (NaN if never; 0 for a member that starts beyond it), work
+# at the end, work beyond L at the end, least work.
 MAX_D, MAX_REACH, CONSUMED_T, WORK_END, WORK_BEYOND_END, WORK_MIN = range(6)
 N_MEMBER_SUMMARY = 6
 

@@ -88,7 +88,7 @@ class CrashResult:
         ``beyond_length_energy_fraction`` (the part of energy_fraction done
         beyond L), ``max_deformation_m``, ``crush_length_m``,
         ``max_crush_ratio`` (largest |d| / L; largest d / L for one-way
-        members), ``consumed_ms`` (first time |d| reaches L, NaN if never),
+        members), ``consumed_ms`` (first time |d|, one-way d, passes L; NaN if never),
         ``min_work_J``.
     masses : pandas.DataFrame
         Per mass: ``mass_kg``, ``rebound_mps`` (largest speed away from the

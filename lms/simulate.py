@@ -21,14 +21,11 @@ def member_table(design, options, tuning=None):
     """
     tuning = tune(design) if tuning is None else tuning
     members = design.members
-    length = np.array([m.crush_length_m for m in members])
     k = tuning.stiffness_npm
     fs = tuning.steady_force_n
     P = np.zeros((len(members), layout.N_PARAMS))
-    P[:, layout.C] = [m.clearance_m for m in members]
-    P[:, layout.DP] = [m.p * m.crush_length_m for m in members]
-    P[:, layout.DS] = [m.q * m.crush_length_m for m in members]
-    P[:, layout.L] = length
+    P[:, [layout.C, layout.DP, layout.DS, layout.L]] = np.array([(m.clearance_m, m.p * m.crush_length_m, m.q * m.crush_length_m,
+                                             m.crush_length_m) for m in members]).reshape(-1, 4)
     P[:, layout.FP] = tuning.peak_force_n
     P[:, layout.FS] = fs
     P[:, layout.K] = k
@@ -70,7 +67,6 @@ def step_limits(design, options, tuning=None, table=None):
     """
     limits = {}
     tuning = tune(design) if tuning is None else tuning
-    free, rear, front = design.topology()
     m, inverse = _reduced(design)
     # velocity Verlet is stable for omega dt < 2; ask for half of that on the stiffest member's lightest
     # reduced mass, its elastic or bottoming slope whichever is steeper (the stack has its own limit)

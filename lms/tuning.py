@@ -86,14 +86,12 @@ def tune(design):
     -------
     Tuning
     """
-    members = design.members
-    lam = np.array([m.energy_index for m in members], dtype=float)
-    length = np.array([m.crush_length_m for m in members], dtype=float)
-    p = np.array([m.p for m in members], dtype=float)
-    q = np.array([m.q for m in members], dtype=float)
-    s = np.array([m.s for m in members], dtype=float)
-    fs = steady_force(lam, length, p, q, s, design.total_mass_kg, design.v0_mps, design.gamma)
+    # one array of the members' fields, its columns views (a single run's set-up is a few small arrays)
+    lam, length, p, q, s = np.array([(m.energy_index, m.crush_length_m, m.p, m.q, m.s) for m in design.members],
+                                    dtype=float).reshape(-1, 5).T
+    total = design.total_mass_kg
+    fs = steady_force(lam, length, p, q, s, total, design.v0_mps, design.gamma)
     fp = s * fs
     k = fp / (p * length)
-    capacity = lam * 0.5 * design.gamma * design.total_mass_kg * design.v0_mps**2
+    capacity = lam * 0.5 * design.gamma * total * design.v0_mps**2
     return Tuning(design.member_ids, fs, fp, k, capacity)

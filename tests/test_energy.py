@@ -254,8 +254,27 @@ def test_batch_equals_single_runs_on_random_designs_in_every_option(case):
     assert_batch_equals_single(designs, options)
 
 
-def test_summary_agrees_with_history(dataset):
-    result = lms.simulate(dataset.design("normal"), lms.Options(record_every=1))
+def _with_start_beyond_length(design):
+    """The engine mount's clearance above its crush length: a two-way member that starts beyond L."""
+    mount = design.member("engine_mount")
+    return design.with_member("engine_mount", clearance_m=1.5 * mount.crush_length_m)
+
+
+# the summary's every-step folds (peak, largest deformations, reach, consumption) against the full
+# history: normal mode, reversed mode (two-way mounts crushed, in tension too) with either two-way
+# law, a solid stack, and a two-way member that starts beyond its length
+@pytest.mark.parametrize("mode, options, start_beyond", [
+    ("normal", {}, False),
+    ("reversed", {"two_way": "prandtl"}, False),
+    ("reversed", {"two_way": "clipped"}, False),
+    ("reversed", {"bottoming": "stack", "dt_s": 1.2e-6, "t_end_s": 0.1}, False),
+    ("normal", {"two_way": "prandtl"}, True),
+    ("normal", {"two_way": "clipped"}, True),
+])
+def test_summary_agrees_with_history(dataset, mode, options, start_beyond):
+    design = dataset.design(mode)
+    design = _with_start_beyond_length(design) if start_beyond else design
+    result = lms.simulate(design, lms.Options(record_every=1, **options))
     h = result.history
     decel = -h["a_body_mps2"] / 9.80665
     assert result.peak_body_decel_g == decel.max()
@@ -269,16 +288,20 @@ def test_summary_agrees_with_history(dataset):
         assert result.members.loc[member, "max_crush_ratio"] == reach.max() / length
         assert result.members.loc[member, "beyond_length_energy_fraction"] == \
             h[f"work_beyond_length_{member}_J"].iloc[-1] / result.e0_j
-        reached = h.loc[reach >= length, "t_s"]
+        reached = h.loc[reach > length, "t_s"]
         consumed = result.members.loc[member, "consumed_ms"]
         if reached.empty:
             assert np.isnan(consumed)
         else:
             assert consumed == pytest.approx(reached.iloc[0] * 1000.0)
+    if start_beyond:  # the case is what it claims: the mount is beyond L from t = 0
+        assert result.members.loc["engine_mount", "consumed_ms"] == 0.0
     v = h["v_body_mps"].to_numpy()
     k = int(np.argmax(v <= 0))
     assert h["t_s"].iloc[k - 1] < result.body_stop_s <= h["t_s"].iloc[k]
-    assert result.kinetic_energy_fraction_end == h["kinetic_energy_J"].iloc[-1] / result.e0_j
+    # the kernel sums v^2 / (2 (1/m)), the frame m v^2 / 2: the same sum, equal to rounding
+    assert result.kinetic_energy_fraction_end == pytest.approx(h["kinetic_energy_J"].iloc[-1] / result.e0_j,
+                                                               rel=1e-12)
 
 
 def test_batch_rejects_mixed_topologies(dataset):

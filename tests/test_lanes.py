@@ -102,6 +102,23 @@ def test_every_design_of_blocks_equals_its_single_run(unloading, bottoming, two_
     assert (scalars[:, layout.PEAK_G] > 0).all()  # every lane was written, none left at the -1 fill
 
 
+@pytest.mark.parametrize("two_way", TWO_WAY)
+def test_mounts_that_start_beyond_their_length_are_consumed_at_zero_in_both(two_way):
+    # a two-way member whose clearance exceeds L starts beyond it: no step crosses L, and both kernels
+    # must still report it consumed (at t = 0), alike
+    options = lms.Options(two_way=two_way, t_end_s=0.03)
+    designs = random_designs(7, n=lanes.LANES + 1)
+    mount = designs[0].member_ids.index("engine_mount")
+    designs = [d.with_member("engine_mount", clearance_m=1.2 * d.member("engine_mount").crush_length_m) if i % 2
+               else d for i, d in enumerate(designs)]
+    options = dataclasses.replace(options, dt_s=min(largest_step(d, options) for d in designs))
+    inputs = arrays(designs, options)
+    assert_equal_runs(inputs, options)
+    (_, members, _, _), _ = run_lanes(inputs, options)
+    assert (members[1::2, mount, layout.CONSUMED_T] == 0.0).all()
+    assert not (members[0::2, mount, layout.CONSUMED_T] == 0.0).any()
+
+
 def test_a_design_failing_mid_block_stops_alone():
     options = lms.Options(t_end_s=0.03, unloading="elastic")
     designs = random_designs(99, lanes.LANES + 2)
