@@ -26,8 +26,11 @@ from .layout import (
     DIVERGED_CLOSURE, MAX_D, MAX_REACH, CONSUMED_T, WORK_END, WORK_BEYOND_END, WORK_MIN,
 )
 
-# Designs a block steps together: two AVX2 registers of float64 (one AVX-512 register).
-LANES = 16
+# Designs a block steps together: six AVX2 registers of float64. At 16 LLVM unrolls the short loops
+# over the lanes (the masses, the forces onto them) lane by lane instead of vectorising them; 32 run a
+# large batch a little faster again but leave a thread idle in a small one (a search's generation of
+# 80 designs is 3 blocks): benchmarks/lanes_ab.py, and the README's Speed section.
+LANES = 24
 # Lane indices and row offsets are unsigned: an index the compiler knows is not negative needs no
 # wraparound select, which would hide from it that a lane loop touches consecutive addresses.
 _U = np.uint64(LANES)
@@ -275,10 +278,12 @@ def _book(ST, s, k, work, beyond, rare, two, reach):
     """
     W = _U
     ST[s + DW_ * W + k] = work
-    before = ST[s + WK_ * W + k]
-    ST[s + WK_ * W + k] = before if rare else before + work
-    before = ST[s + WB_ * W + k]
-    ST[s + WB_ * W + k] = before if rare else before + beyond
+    wk = ST[s + WK_ * W + k]
+    wb = ST[s + WB_ * W + k]
+    added = wk + work  # both sums before the selects: a select between loaded and summed values keeps
+    added_beyond = wb + beyond  # the rows contiguous (either sum inside its arm made LLVM scatter the store)
+    ST[s + WK_ * W + k] = wk if rare else added
+    ST[s + WB_ * W + k] = wb if rare else added_beyond
     if two:
         mxr = ST[s + MXR_ * W + k]
         ST[s + MXR_ * W + k] = reach if reach > mxr else mxr

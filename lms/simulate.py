@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import dataclasses
+import operator
 
 import numpy as np
 
@@ -304,8 +305,7 @@ def _batch(designs, options, keep):
                 failure[i] = diverged(out["scalars"][i], options)
                 for key in out:
                     out[key][i] = np.nan
-    lengths = np.array([[m.crush_length_m for m in d.members] for d in designs])
-    summary = summary_frame(first, out, lengths, e0, failure)
+    summary = summary_frame(first, out, P[:, :, layout.L], e0, failure)  # the tables carry the crush lengths
     t = np.arange(rows) * options.record_every * options.dt_s
     return summary, t, {m: out["accelerations"][:, :, k] for k, m in enumerate(keep)}
 
@@ -417,8 +417,10 @@ def run_arrays(P, mass, rear, front, v0, e0, contact, options, accelerations=Non
     return out
 
 
+_MASS_KEY = operator.attrgetter("id", "at_barrier")
+_MEMBER_KEY = operator.attrgetter("id", "rear", "front", "two_way")
+
+
 def _signature(design):
-    return (
-        tuple((m.id, m.at_barrier) for m in design.masses),
-        tuple((m.id, m.rear, m.front, m.two_way) for m in design.members),
-    )
+    """What designs of one batch share: the masses' ids and which are held, the members' ids, ends and kinds."""
+    return tuple(map(_MASS_KEY, design.masses)), tuple(map(_MEMBER_KEY, design.members))

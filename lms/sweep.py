@@ -37,8 +37,10 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import itertools
 import json
 import math
+import operator
 import os
 import re
 import sys
@@ -96,10 +98,10 @@ _VECTOR_RULES = {
 }
 
 # Chunking: a chunk is one task (Dask) and one part file. Single-thread cost of the batch kernel
-# per member and step (lms.lanes: about 40 ns a design-step of 8 members on one thread); every
+# per member and step (lms.lanes: about 31 ns a design-step of 8 members on one thread); every
 # task is sized to run at least MIN_TASK_S on one thread, and a sweep is cut into at least
 # MIN_CHUNKS chunks (at most MAX_CHUNK designs each, unless the cost rule asks for more).
-COST_PER_MEMBER_STEP_S = 5e-9
+COST_PER_MEMBER_STEP_S = 4e-9
 MIN_TASK_S = 0.1
 MIN_CHUNKS = 32
 MAX_CHUNK = 4096
@@ -574,8 +576,15 @@ class _Batch:
     @classmethod
     def of_designs(cls, designs):
         """Explicit designs of one topology (each valid already) as arrays."""
-        members = {f: np.array([[getattr(m, f) for m in d.members] for d in designs], dtype=float)
-                   for f in MEMBER_FIELDS}
+        # every field of every member in one pass, read straight into one array (nested lists cost more)
+        n, nm = len(designs), len(designs[0].members) if designs else 0
+        if any(len(d.members) != nm for d in designs):
+            raise ValueError(f"designs of one batch need the same members: design 0 has {nm}, others "
+                             f"{sorted({len(d.members) for d in designs} - {nm})}")
+        fields = operator.attrgetter(*MEMBER_FIELDS)
+        table = np.fromiter(itertools.chain.from_iterable(fields(m) for d in designs for m in d.members), float,
+                            count=n * nm * len(MEMBER_FIELDS)).reshape(n, nm, len(MEMBER_FIELDS))
+        members = {f: np.ascontiguousarray(table[:, :, c]) for c, f in enumerate(MEMBER_FIELDS)}
         mass = np.array([[m.mass_kg for m in d.masses] for d in designs], dtype=float)
         v0 = np.array([d.v0_mps for d in designs], dtype=float)
         gamma = np.array([d.gamma for d in designs], dtype=float)

@@ -27,3 +27,8 @@ def test_sweep_speed_compares_local_and_dask_bit_for_bit(tmp_path):
     out = _run("benchmarks/sweep_speed.py", "--n", "64", "--t-end", "0.02", "--keep", str(tmp_path))
     assert "local: 64 designs" in out and "dask:  64 designs" in out
     assert "local and dask rows identical bit for bit: True" in out
+
+
+def test_lanes_ab_compares_two_builds_bit_for_bit():
+    out = _run("benchmarks/lanes_ab.py", "--lanes-a", "16", "--lanes-b", "32", "--designs", "40", "--rounds", "1")
+    assert "A (16 lanes)" in out and "B (32 lanes)" in out and "(outputs equal bit for bit)" in out

@@ -1,0 +1,99 @@
+"""Two builds of the lanes' kernel side by side in one process: block size and vector width.
+
+`lms/lanes.py` is loaded twice as modules of their own (numba's disk cache off, so each compiles
+here): build A with `--lanes-a` designs a block, build B with `--lanes-b`, B optionally compiled with
+LLVM told to use `--width-b` doubles a vector (`-force-vector-width`; 0 leaves LLVM's choice). Both
+run the same designs in interleaved rounds; the outputs must be equal bit for bit; it prints the
+medians and their ratio. The README's figures for 16 against 32 lanes and for 512-bit vectors come
+from this script.
+
+Usage: python benchmarks/lanes_ab.py [--lanes-a 16] [--lanes-b 32] [--width-b 0] [--designs 512]
+       [--rounds 10]
+"""
+import argparse
+import importlib
+import importlib.util
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import llvmlite.binding as ll
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import lms  # noqa: E402
+from kernel_speed import random_designs  # noqa: E402
+from lms import layout  # noqa: E402
+
+
+def build(name, lanes):
+    """lms/lanes.py as a module of its own with `lanes` designs a block, compiled in this process."""
+    source = (ROOT / "lms" / "lanes.py").read_text()
+    for old, new in (("cache=True", "cache=False"), ("from .kernel import", "from lms.kernel import"),
+                     ("from . import layout", "from lms import layout"), ("from .layout import", "from lms.layout import")):
+        source = source.replace(old, new)
+    marker = "\nLANES = "
+    start = source.index(marker) + len(marker)
+    source = source[:start] + str(lanes) + source[source.index("\n", start):]
+    module = importlib.util.module_from_spec(importlib.util.spec_from_loader(name, loader=None))
+    exec(compile(source, f"<{name}>", "exec"), module.__dict__)
+    assert module.LANES == lanes, (module.LANES, lanes)
+    return module
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--lanes-a", type=int, default=16)
+    parser.add_argument("--lanes-b", type=int, default=32)
+    parser.add_argument("--width-b", type=int, default=0, help="doubles a vector for build B (0: LLVM's choice)")
+    parser.add_argument("--designs", type=int, default=512)
+    parser.add_argument("--rounds", type=int, default=10)
+    args = parser.parse_args()
+    options = lms.Options(unloading="elastic")
+    design = lms.load_dataset().design("normal")
+    designs = random_designs(design, args.designs)
+    P, _ = importlib.import_module("lms.simulate")._tables(design, designs, options)
+    free, rear, front = design.topology()
+    inv_mass = 1.0 / np.array([[m.mass_kg for m in d.masses] for d in designs])[:, free]
+    v0, e0, contact = (np.array([getattr(d, a) for d in designs], dtype=float)
+                       for a in ("v0_mps", "initial_energy_j", "contact_loss_j"))
+    laws = (layout.UNLOADING_CODES[options.unloading], layout.TWO_WAY_CODES[options.two_way],
+            1.0 / options.sign_velocity_mps, options.dt_s, options.n_steps, options.record_every)
+
+    def run(module):
+        n, nm, nf = P.shape[0], P.shape[1], inv_mass.shape[1]
+        out = (np.empty((n, layout.N_SCALARS)), np.empty((n, nm, layout.N_MEMBER_SUMMARY)), np.empty((n, nf)),
+               np.empty((n, nf)))
+        start = time.perf_counter()
+        module.run_lanes(P, inv_mass, rear, front, v0, e0, contact, 0, *laws, np.empty(0, np.int64),
+                         np.empty((0, 0, 0)), *out)
+        return time.perf_counter() - start, out
+
+    a, b = build("lanes_a", args.lanes_a), build("lanes_b", args.lanes_b)
+    run(a)
+    if args.width_b:
+        ll.set_option("", f"-force-vector-width={args.width_b}")  # LLVM then remarks on every scalar loop
+    try:
+        run(b)
+    finally:
+        ll.set_option("", "-force-vector-width=0")
+    times = {"a": [], "b": []}
+    outputs = {}
+    for k in range(args.rounds):
+        for key, module in ((("a", a), ("b", b)) if k % 2 == 0 else (("b", b), ("a", a))):  # alternate who goes first
+            t, outputs[key] = run(module)
+            times[key].append(t)
+    out_a, out_b = outputs["a"], outputs["b"]
+    assert all(np.array_equal(x, y, equal_nan=True) for x, y in zip(out_a, out_b)), "the builds' outputs differ"
+    per = P.shape[0] * options.n_steps
+    ta, tb = (statistics.median(times[k]) / per * 1e9 for k in ("a", "b"))
+    width = f", {args.width_b} doubles a vector" if args.width_b else ""
+    print(f"{args.designs} designs x {options.n_steps} steps, medians of {args.rounds} interleaved rounds, wall time "
+          f"on {lms.kernel.numba_threads()} threads: A ({a.LANES} lanes) {ta:.1f} ns a design-step, "
+          f"B ({b.LANES} lanes{width}) {tb:.1f} ns; A / B = {ta / tb:.2f} (outputs equal bit for bit)")
+
+
+if __name__ == "__main__":
+    main()
