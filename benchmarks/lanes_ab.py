@@ -4,8 +4,8 @@
 here): build A with `--lanes-a` designs a block, build B with `--lanes-b`, B optionally compiled with
 LLVM told to use `--width-b` doubles a vector (`-force-vector-width`; 0 leaves LLVM's choice). Both
 run the same designs in interleaved rounds; the outputs must be equal bit for bit; it prints the
-medians and their ratio. The README's figures for 16 against 32 lanes and for 512-bit vectors come
-from this script.
+medians and their ratio. The README's block-size comparisons (16, 24, 32, 64 lanes) and its
+8-wide-vector figures come from this script.
 
 Usage: python benchmarks/lanes_ab.py [--lanes-a 16] [--lanes-b 32] [--width-b 0] [--designs 512]
        [--rounds 10]

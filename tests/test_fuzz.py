@@ -148,7 +148,7 @@ def test_bad_input_is_refused_cleanly_or_gives_a_valid_result(changes, chosen):
         named = [name for _, name, *_ in changes] + list(chosen)
         assert (any(name in err for name in named) or ("--dt" in chosen and "--dt = " in err)  # a law's step limit
                 or "the run produced a non-finite value" in err), err
-        if "dataset " in err.splitlines()[0]:
+        if "is invalid (" in err.splitlines()[0]:  # a dataset's problems, a line each (a one-line error may name it too)
             problems = err.splitlines()[1:]
             assert problems and all(".csv" in p and "expected" in p for p in problems), err
         else:
