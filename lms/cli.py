@@ -311,11 +311,12 @@ def _wrote(path):
     print(f"wrote {path}", file=sys.stderr, flush=True)
 
 
-def _check_step(design, options, automatic=None):
+def _check_step(design, options, automatic=None, given=()):
     """The run's size and the explicit laws' step limit, named by CLI option.
 
     `automatic`: where the step was chosen from the design's laws (no --dt), what set the design
-    (the dataset folder and the options given), so that a too fine step is blamed on them.
+    (the dataset folder and the options given), so that a too fine step is blamed on them;
+    `given`: those options (--gamma, --v0), named among the remedies too.
     """
     from .simulate import step_limits, stiffest_member
 
@@ -325,7 +326,7 @@ def _check_step(design, options, automatic=None):
         raise CliError(f"{automatic}: the largest stable step is {options.dt_s:.3g} s, {options.n_steps:,} steps for "
                        f"--t-end = {options.t_end_s:g}: expected at most {MAX_STEPS:,} steps (member {member!r} is "
                        f"tuned to {slope:.3g} N/m between {masses}: check masses.csv and members.csv, "
-                       "whose masses and energy indices set it)")
+                       f"whose masses and energy indices set it{''.join(f', and {flag}' for flag in given)})")
     if options.n_steps > MAX_STEPS or options.n_steps // options.record_every > MAX_HISTORY_ROWS:
         raise CliError(f"--t-end = {options.t_end_s:g} at --dt = {options.dt_s:g} (every {options.record_every}-th "
                        f"step kept): expected at most {MAX_STEPS:,} steps and {MAX_HISTORY_ROWS:,} history rows")
@@ -367,15 +368,15 @@ def _run(args):
     )
     dataset = load_dataset(args.dataset)
     design = dataset.design(args.mode, gamma=args.gamma, v0_mps=args.v0)
+    given = [flag for flag, value in (("--gamma", args.gamma), ("--v0", args.v0)) if value is not None]
     if args.dt is None:  # no step asked for: the largest the laws allow, the history as finely sampled
         from .simulate import at_its_step
 
         options = at_its_step(design, options)
-        given = [flag for flag, value in (("--gamma", args.gamma), ("--v0", args.v0)) if value is not None]
         automatic = f"dataset {args.dataset}, mode {args.mode}" + "".join(f", {flag}" for flag in given)
     else:
         automatic = None
-    _check_step(design, options, automatic)
+    _check_step(design, options, automatic, given if args.dt is None else ())
     with np.errstate(all="ignore"), warnings.catch_warnings():  # a diverging run is refused below, in one line
         warnings.simplefilter("ignore", RuntimeWarning)
         result = simulate(design, options)

@@ -332,6 +332,14 @@ def test_a_step_chosen_from_the_dataset_blames_the_dataset(dataset_copy, capsys)
     assert "between body 1e+30 kg" in err and "check masses.csv and members.csv" in err
 
 
+def test_a_step_too_fine_for_a_given_gamma_names_it_among_the_remedies(dataset, capsys):
+    # --gamma scales every tuned force: at 1e30 the stiffest member's step is 2.7e-18 s
+    assert main(["run", "--mode", "normal", "--t-end", "0.01", "--json", "--gamma", "1e30"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and ", --gamma: the largest stable step is" in err
+    assert err.rstrip().endswith("whose masses and energy indices set it, and --gamma)"), err
+
+
 def test_check_values_carry_no_rounding_noise(dataset, monkeypatch):
     result = lms.simulate(dataset.design("normal"), lms.Options(t_end_s=0.01))
     summary = result.summary()
