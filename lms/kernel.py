@@ -619,7 +619,9 @@ def compiled(dispatcher):
         return True
     module = dispatcher.py_func.__module__.rsplit(".", 1)[-1]
     name = dispatcher.py_func.__name__
-    return any((Path(__file__).parent / "__pycache__").glob(f"{module}.{name}-*.nbi"))
+    # numba's own cache folder (NUMBA_CACHE_DIR moves it); its attribute is numba's, so fall back
+    folder = getattr(getattr(dispatcher, "_cache", None), "_cache_path", None) or Path(__file__).parent / "__pycache__"
+    return any(Path(folder).glob(f"{module}.{name}-*.nbi"))
 
 
 def announce_compile(dispatcher, stream=None):

@@ -407,6 +407,8 @@ def run_arrays(P, mass, rear, front, v0, e0, contact, options, accelerations=Non
     laws = (layout.UNLOADING_CODES[options.unloading], layout.TWO_WAY_CODES[options.two_way],
             1.0 / options.sign_velocity_mps, options.dt_s, options.n_steps, options.record_every)
     keep = np.asarray([] if accelerations is None else accelerations, dtype=np.int64)
+    if keep.size and not ((keep >= 0) & (keep < nf)).all():  # the kernel reads them unchecked
+        raise ValueError(f"accelerations = {keep.tolist()}: expected indices of moving masses, 0 to {nf - 1}")
     acc = np.full((n_designs, options.n_steps // options.record_every + 1, keep.size) if keep.size else (0, 0, 0),
                   np.nan)
     kernel.announce_compile(lanes.run_lanes)

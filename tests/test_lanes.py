@@ -178,3 +178,14 @@ def test_a_batch_flags_the_designs_a_single_run_refuses(unloading, bottoming):
             expected = str(error)
         assert row["failure"] == expected
     assert 0 < frame["failed"].sum() < len(designs)
+
+
+def test_kept_accelerations_must_name_moving_masses():
+    from lms.simulate import run_arrays
+
+    options = lms.Options(t_end_s=0.002)
+    designs = random_designs(5, 3)
+    P, inv_mass, rear, front, v0, e0, contact = arrays(designs, options)
+    for keep in ([inv_mass.shape[1]], [-1]):  # the barrier's slot, and an index before the first mass
+        with pytest.raises(ValueError, match="expected indices of moving masses"):
+            run_arrays(P, 1.0 / inv_mass, rear, front, v0, e0, contact, options, accelerations=keep)
