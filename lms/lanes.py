@@ -271,12 +271,20 @@ def _bases(j, r, fr):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _book(ST, s, k, work, beyond, rare, two, reach):
-    """Add a step's work to a member's, unless the step is rare (`_rare_lanes` adds its exact work); fold its reach.
+def _book(ST, s, k, d0, f0, dm0, d1, force, work, beyond, rare, two, reach):
+    """Commit a member's step in lane k; 1 if it is rare, else 0.
 
+    Keeps the values before the step (a rare step's exact pieces need them), writes the new state,
+    adds the step's work unless it is rare (`_rare_lanes` adds its exact work) and folds the reach.
     two : the member is two-way (a one-way member's reach is its largest deformation, kept in DMAX_).
     """
     W = _U
+    ST[s + DO_ * W + k] = d0
+    ST[s + FO_ * W + k] = f0
+    ST[s + DMO_ * W + k] = dm0
+    ST[s + D_ * W + k] = d1
+    ST[s + F_ * W + k] = force
+    ST[s + DMAX_ * W + k] = d1 if d1 > dm0 else dm0
     ST[s + DW_ * W + k] = work
     wk = ST[s + WK_ * W + k]
     wb = ST[s + WB_ * W + k]
@@ -287,6 +295,8 @@ def _book(ST, s, k, work, beyond, rare, two, reach):
     if two:
         mxr = ST[s + MXR_ * W + k]
         ST[s + MXR_ * W + k] = reach if reach > mxr else mxr
+    ST[s + RARE_ * W + k] = 1.0 if rare else 0.0
+    return 1 if rare else 0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -327,15 +337,8 @@ def _one_way_lanes(Q, ST, MS, j, r, fr, unloading, inv_vs, inv_dt):
         out_old = d0 > l
         out_new = d1 > l
         rare = ((f0 == 0.0) != (force == 0.0)) or (out_old != out_new) or (stack and (out_old or out_new))
-        ST[s + DO_ * W + k] = d0
-        ST[s + FO_ * W + k] = f0
-        ST[s + DMO_ * W + k] = dm0
-        ST[s + D_ * W + k] = d1
-        ST[s + F_ * W + k] = force
-        ST[s + DMAX_ * W + k] = d1 if d1 > dm0 else dm0
-        _book(ST, s, k, work, work if (out_old and out_new) else 0.0, rare, False, d1)
-        ST[s + RARE_ * W + k] = 1.0 if rare else 0.0
-        n_rare += 1 if rare else 0
+        n_rare += _book(ST, s, k, d0, f0, dm0, d1, force, work, work if (out_old and out_new) else 0.0, rare, False,
+                        d1)
     return n_rare
 
 
@@ -380,20 +383,13 @@ def _prandtl_lanes(Q, ST, MS, j, r, fr):
         out_old = abs(d0) > l
         out_new = abs(d1) > l
         same_side = d0 * d1 > 0.0
-        ST[s + DO_ * W + k] = d0
-        ST[s + FO_ * W + k] = f0
-        ST[s + DMO_ * W + k] = dm0
         ST[s + ZCO_ * W + k] = z_c
         ST[s + ZTO_ * W + k] = z_t
-        ST[s + D_ * W + k] = d1
-        ST[s + F_ * W + k] = force
-        ST[s + DMAX_ * W + k] = d1 if d1 > dm0 else dm0
         ST[s + ZC_ * W + k] = z_new if (yielded and compressive) else z_c
         ST[s + ZT_ * W + k] = z_new if (yielded and tensile) else z_t
         rare = (out_old != out_new) or (out_old and out_new and not same_side)
-        _book(ST, s, k, work, work if (out_old and out_new and same_side) else 0.0, rare, True, abs(d1))
-        ST[s + RARE_ * W + k] = 1.0 if rare else 0.0
-        n_rare += 1 if rare else 0
+        n_rare += _book(ST, s, k, d0, f0, dm0, d1, force, work, work if (out_old and out_new and same_side) else 0.0,
+                        rare, True, abs(d1))
     return n_rare
 
 
@@ -423,17 +419,10 @@ def _clipped_lanes(Q, ST, MS, j, r, fr):
         out_new = abs(d1) > l
         same_side = d0 * d1 > 0.0
         rare = (not (lower < trial < upper)) or (out_old != out_new) or (out_old and out_new and not same_side)
-        ST[s + DO_ * W + k] = d0
-        ST[s + FO_ * W + k] = f0
-        ST[s + DMO_ * W + k] = dm0
         ST[s + ZCO_ * W + k] = ST[s + ZC_ * W + k]
         ST[s + ZTO_ * W + k] = ST[s + ZT_ * W + k]
-        ST[s + D_ * W + k] = d1
-        ST[s + F_ * W + k] = force
-        ST[s + DMAX_ * W + k] = d1 if d1 > dm0 else dm0
-        _book(ST, s, k, work, work if (out_old and out_new and same_side) else 0.0, rare, True, abs(d1))
-        ST[s + RARE_ * W + k] = 1.0 if rare else 0.0
-        n_rare += 1 if rare else 0
+        n_rare += _book(ST, s, k, d0, f0, dm0, d1, force, work, work if (out_old and out_new and same_side) else 0.0,
+                        rare, True, abs(d1))
     return n_rare
 
 
