@@ -32,7 +32,8 @@ def build(name, lanes):
     """lms/lanes.py as a module of its own with `lanes` designs a block, compiled in this process."""
     source = (ROOT / "lms" / "lanes.py").read_text()
     for old, new in (("cache=True", "cache=False"), ("from .kernel import", "from lms.kernel import"),
-                     ("from . import layout", "from lms import layout"), ("from .layout import", "from lms.layout import")):
+                     ("from . import layout", "from lms import layout"),
+                     ("from .layout import", "from lms.layout import")):
         source = source.replace(old, new)
     marker = "\nLANES = "
     start = source.index(marker) + len(marker)

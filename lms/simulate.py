@@ -25,8 +25,8 @@ def member_table(design, options, tuning=None):
     k = tuning.stiffness_npm
     fs = tuning.steady_force_n
     P = np.zeros((len(members), layout.N_PARAMS))
-    P[:, [layout.C, layout.DP, layout.DS, layout.L]] = np.array([(m.clearance_m, m.p * m.crush_length_m, m.q * m.crush_length_m,
-                                             m.crush_length_m) for m in members]).reshape(-1, 4)
+    columns = [(m.clearance_m, m.p * m.crush_length_m, m.q * m.crush_length_m, m.crush_length_m) for m in members]
+    P[:, [layout.C, layout.DP, layout.DS, layout.L]] = np.array(columns).reshape(-1, 4)
     P[:, layout.FP] = tuning.peak_force_n
     P[:, layout.FS] = fs
     P[:, layout.K] = k
