@@ -4,8 +4,10 @@ The baseline is the same model on scipy's solve_ivp (RK45, rtol 1e-6, max_step 1
 plainly vectorised numpy right-hand side (benchmarks/baseline.py); its right-hand-side calls are
 printed, and its peak beside the kernel's to show it is the same model. Each round times, one after
 the other, the baseline, `lms.simulate` with only its summary read, `lms.simulate` with its history
-frame read, and a batch (`lms.simulate_batch`, set-up included, per design), so that a change of
-load falls on every contestant alike; the medians over the rounds give the ratios.
+frame read, and a batch (`lms.simulate_batch` of 2,000 designs, set-up included, per design); every
+other round the kernels go first. A `simulate` contestant is called again and again over as much
+wall time as the baseline's call took, and its mean call counted, so that each spans a like stretch
+of the host's load (which changes within seconds here); the medians over the rounds give the ratios.
 
 Then: the memory of a 10,000-design batch, and how the cost grows with the steps (one run) and
 with the designs (a batch).
@@ -49,6 +51,16 @@ def clock(fn):
     return time.perf_counter() - start
 
 
+def spread(fn, budget_s, least=5):
+    """Mean time of calls of fn [s], called over budget_s of wall time (at least `least` calls)."""
+    start = time.perf_counter()
+    n = 0
+    while n < least or time.perf_counter() - start < budget_s:
+        fn()
+        n += 1
+    return (time.perf_counter() - start) / n
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=3)
@@ -72,15 +84,24 @@ def main():
 
     times = {"baseline": [], "single": [], "history": [], "batch": []}
     calls = peak = None
+    simulate_baseline(design, options)  # warm: scipy's and numpy's first calls are slower
     for k in range(args.rounds):
-        peak, calls, seconds = simulate_baseline(design, options)
-        times["baseline"].append(seconds)
-        # the median of a round's calls, as the baseline's one call is a typical one, not its best
-        times["single"].append(statistics.median(clock(lambda: lms.simulate(design, options).peak_body_decel_g)
-                                                 for _ in range(20)))
-        times["history"].append(statistics.median(clock(lambda: lms.simulate(design, options).history)
-                                                  for _ in range(20)))
-        times["batch"].append(clock(lambda: lms.simulate_batch(designs, options)) / len(designs))
+        # each single-run contestant is called over as much wall time as the baseline's call took
+        # (its mean call): both then span a like stretch of the host's load, which here changes
+        # within seconds; every other round the kernels go first
+        def baseline():
+            nonlocal peak, calls
+            peak, calls, seconds = simulate_baseline(design, options)
+            times["baseline"].append(seconds)
+
+        def kernels():
+            budget = times["baseline"][-1] if times["baseline"] else 1.0
+            times["single"].append(spread(lambda: lms.simulate(design, options).peak_body_decel_g, budget))
+            times["history"].append(spread(lambda: lms.simulate(design, options).history, budget))
+            times["batch"].append(clock(lambda: lms.simulate_batch(designs, options)) / len(designs))
+
+        for contestant in ((baseline, kernels) if k % 2 == 0 else (kernels, baseline)):
+            contestant()
         print(f"  round {k + 1}: baseline {times['baseline'][-1]:.3f} s, simulate {times['single'][-1] * 1e3:.3f} ms, "
               f"with history {times['history'][-1] * 1e3:.3f} ms, batch {times['batch'][-1] * 1e6:.0f} us/design")
     median = {name: statistics.median(values) for name, values in times.items()}

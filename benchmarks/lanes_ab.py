@@ -1,16 +1,18 @@
-"""Two builds of the lanes' kernel side by side in one process: block size and vector width.
+"""Two builds of the lanes' kernel side by side in one process: block size, vector width, or two versions.
 
 `lms/lanes.py` is loaded twice as modules of their own (numba's disk cache off, so each compiles
 here): build A with `--lanes-a` designs a block, build B with `--lanes-b`, B optionally compiled with
-LLVM told to use `--width-b` doubles a vector (`-force-vector-width`; 0 leaves LLVM's choice). Both
+LLVM told to use `--width-b` doubles a vector (`-force-vector-width`; 0 leaves LLVM's choice).
+`--source-a FILE` builds A from another version of the file (an older one, from `git show`). Both
 run the same designs in interleaved rounds; the outputs must be equal bit for bit; it prints the
 medians and their ratio. The README's block-size comparisons (16, 24, 32, 64 lanes) and its
 8-wide-vector figures come from this script.
 
-Usage: python benchmarks/lanes_ab.py [--lanes-a 16] [--lanes-b 32] [--width-b 0] [--designs 512]
-       [--rounds 10]
+Usage: python benchmarks/lanes_ab.py [--lanes-a 16] [--lanes-b 32] [--width-b 0] [--source-a FILE]
+       [--designs 512] [--rounds 10] [--unloading elastic] [--bottoming B] [--two-way T]
 """
 import argparse
+import dataclasses
 import importlib
 import importlib.util
 import statistics
@@ -26,11 +28,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import lms  # noqa: E402
 from kernel_speed import random_designs  # noqa: E402
 from lms import layout  # noqa: E402
+from lms.simulate import largest_step  # noqa: E402
 
 
-def build(name, lanes):
-    """lms/lanes.py as a module of its own with `lanes` designs a block, compiled in this process."""
-    source = (ROOT / "lms" / "lanes.py").read_text()
+def build(name, lanes, path=ROOT / "lms" / "lanes.py"):
+    """A lanes.py (lms's, by default) as a module of its own with `lanes` designs a block, compiled here."""
+    source = Path(path).read_text()
     for old, new in (("cache=True", "cache=False"), ("from .kernel import", "from lms.kernel import"),
                      ("from . import layout", "from lms import layout"),
                      ("from .layout import", "from lms.layout import")):
@@ -49,12 +52,20 @@ def main():
     parser.add_argument("--lanes-a", type=int, default=16)
     parser.add_argument("--lanes-b", type=int, default=32)
     parser.add_argument("--width-b", type=int, default=0, help="doubles a vector for build B (0: LLVM's choice)")
+    parser.add_argument("--source-a", type=Path, default=ROOT / "lms" / "lanes.py",
+                        help="the lanes.py build A is made from (default: the package's)")
     parser.add_argument("--designs", type=int, default=512)
     parser.add_argument("--rounds", type=int, default=10)
+    # the reading: elastic unloading by default, as benchmarks/kernel_speed.py; the stack and the clipped
+    # mounts have the most rare steps (every step on the stack beyond L, a clipped mount along a bound)
+    parser.add_argument("--unloading", choices=lms.UNLOADING, default="elastic")
+    parser.add_argument("--bottoming", choices=lms.BOTTOMING, default=lms.Options().bottoming)
+    parser.add_argument("--two-way", choices=lms.TWO_WAY, default=lms.Options().two_way)
     args = parser.parse_args()
-    options = lms.Options(unloading="elastic")
+    options = lms.Options(unloading=args.unloading, bottoming=args.bottoming, two_way=args.two_way)
     design = lms.load_dataset().design("normal")
     designs = random_designs(design, args.designs)
+    options = dataclasses.replace(options, dt_s=min(largest_step(d, options) for d in [design, *designs]))
     P, _ = importlib.import_module("lms.simulate")._tables(design, designs, options)
     free, rear, front = design.topology()
     inv_mass = 1.0 / np.array([[m.mass_kg for m in d.masses] for d in designs])[:, free]
@@ -72,7 +83,7 @@ def main():
                          np.empty((0, 0, 0)), *out)
         return time.perf_counter() - start, out
 
-    a, b = build("lanes_a", args.lanes_a), build("lanes_b", args.lanes_b)
+    a, b = build("lanes_a", args.lanes_a, args.source_a), build("lanes_b", args.lanes_b)
     run(a)
     if args.width_b:
         ll.set_option("", f"-force-vector-width={args.width_b}")  # LLVM then remarks on every scalar loop
@@ -91,8 +102,10 @@ def main():
     per = P.shape[0] * options.n_steps
     ta, tb = (statistics.median(times[k]) / per * 1e9 for k in ("a", "b"))
     width = f", {args.width_b} doubles a vector" if args.width_b else ""
-    print(f"{args.designs} designs x {options.n_steps} steps, medians of {args.rounds} interleaved rounds, wall time "
-          f"on {lms.kernel.numba_threads()} threads: A ({a.LANES} lanes) {ta:.1f} ns a design-step, "
+    source = "" if args.source_a == ROOT / "lms" / "lanes.py" else f", from {args.source_a}"
+    print(f"{args.designs} designs x {options.n_steps} steps ({options.unloading}, {options.bottoming}, "
+          f"{options.two_way}), medians of {args.rounds} interleaved rounds, wall time "
+          f"on {lms.kernel.numba_threads()} threads: A ({a.LANES} lanes{source}) {ta:.1f} ns a design-step, "
           f"B ({b.LANES} lanes{width}) {tb:.1f} ns; A / B = {ta / tb:.2f} (outputs equal bit for bit)")
 
 

@@ -20,10 +20,10 @@ part done beyond its crushable length L (zone 4); the step that crosses L is
 split at L, with the law's force at L on the far side.
 
 `run_single` steps one design; a batch is stepped by `lms.lanes`, designs side by
-side in vector lanes, with the laws below as selects and the rare pieces booked by
-`member_rare`, so that a batch row equals the single run bit for bit. A
-step of a member is split in two: `one_way_common` or `two_way_common`, the force
-and the trapezoidal work every step needs, and `member_rare`, the exact pieces of
+side in vector lanes, with the laws below as selects and its rare steps taken again
+by `member_step`, so that a batch row equals the single run bit for bit. A
+step of a member (`member_step`) is split in two: `one_way_common` or `two_way_common`,
+the force and the trapezoidal work every step needs, and `member_rare`, the exact pieces of
 the few steps that engage or let go, cross the crushable length, bear on a solid
 stack or move a clipped mount along a bound. A member's parameters travel as a tuple of
 floats (`params`), its state as plain numbers: no array views in the hot loop.
@@ -45,6 +45,9 @@ from .layout import (  # noqa: F401 (re-exported: the kernel's vocabulary)
 
 # Nudges a deformation just past L, to read a law on its far side.
 _PAST = 1e-12
+# Columns of run_single's member state: deformation, force, largest deformation, compressive and
+# tensile sets, work, work beyond L.
+SD, SF, SDMAX, SZC, SZT, SW, SWB = range(7)
 
 
 @njit(cache=True, error_model="numpy")
@@ -406,6 +409,27 @@ def member_rare(d_new, rate, p, d_old, f_old, dmax, zc, zt, unloading, two_way, 
     return w, _beyond_share(d_old, d_new, f_old, f_new, w, f_edge, p[L])
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def member_step(d_new, p, d_old, f_old, dmax_old, zc_old, zt_old, unloading, two_way, inv_vs, inv_dt):
+    """One member stepped from its state before the step to the deformation d_new: the whole step.
+
+    The common part, and the exact pieces of `member_rare` where it flags the step rare. `run_single`
+    steps every member with it, `lms.lanes` the steps its vector loop flags rare.
+    Returns (force [N], zc, zt [m], work, beyond-L work [J], rare); a one-way member's sets come back
+    as they were given.
+    """
+    rate = (d_new - d_old) * inv_dt
+    if p[TWO] > 0.0:
+        force, zc, zt, dw, dwb, rare = two_way_common(d_new, p, d_old, f_old, zc_old, zt_old, two_way)
+    else:
+        force, dw, dwb, rare = one_way_common(d_new, rate, p, d_old, f_old, dmax_old, unloading, inv_vs)
+        zc, zt = zc_old, zt_old
+    if rare:
+        dw, dwb = member_rare(d_new, rate, p, d_old, f_old, dmax_old, zc_old, zt_old, unloading, two_way, inv_vs,
+                              force, dw)
+    return force, zc, zt, dw, dwb, rare
+
+
 @njit(cache=True, error_model="numpy")
 def zone(d, p):
     """Load zone of a deformation: 0 open, 1 elastic, 2 peak-to-steady, 3 steady, 4 beyond L."""
@@ -450,22 +474,19 @@ def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_w
     for i in range(n_free):
         v[i] = v0
         im[i] = inv_mass[i]
-    r_of = np.empty(n_members, np.int64)
-    f_of = np.empty(n_members, np.int64)
+    # unsigned: a mass index read from memory then carries no wraparound code for negative indices,
+    # which four times a member cost a tenth of a step (1.12x)
+    r_of = np.empty(n_members, np.uint64)
+    f_of = np.empty(n_members, np.uint64)
     for j in range(n_members):
         r_of[j] = rear[j] if rear[j] >= 0 else n_free
         f_of[j] = front[j] if front[j] >= 0 else n_free
-    d = np.empty(n_members)
-    f = np.zeros(n_members)
-    dmax = np.empty(n_members)
-    zc = np.zeros(n_members)
-    zt = np.zeros(n_members)
-    w = np.zeros(n_members)
-    wb = np.zeros(n_members)
+    # a member's state in one row: one pointer for the loop to keep, not seven (1.02-1.07x a step)
+    S = np.zeros((n_members, 8))
     for j in range(n_members):
-        d[j] = -P[j, C]  # every mass starts at x = 0
-        dmax[j] = d[j]
-        M[j, MAX_REACH] = abs(d[j]) if P[j, TWO] > 0.0 else d[j]
+        S[j, SD] = -P[j, C]  # every mass starts at x = 0
+        S[j, SDMAX] = S[j, SD]
+        M[j, MAX_REACH] = abs(S[j, SD]) if P[j, TWO] > 0.0 else S[j, SD]
         # consumption is looked for on the rare steps, which every crossing of L is; a two-way member
         # whose clearance exceeds L starts beyond it (a one-way member starts at d = -clearance <= 0)
         M[j, CONSUMED_T] = 0.0 if M[j, MAX_REACH] > P[j, L] else np.nan
@@ -479,7 +500,7 @@ def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_w
     diverged_t = np.nan
     recording = t_rec.shape[0] > 0
     if recording:
-        _record(0, 0.0, x, v, acc, d, f, w, wb, rear, front, P, t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec,
+        _record(0, 0.0, x, v, acc, S, rear, front, P, t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec,
                 wb_rec, z_rec, b_rec)
     countdown = record_every
     for step in range(1, n_steps + 1):
@@ -494,38 +515,30 @@ def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_w
             rj = r_of[j]
             fj = f_of[j]
             d_new = x[rj] - x[fj] - p[C]
-            d_old = d[j]
-            f_old = f[j]
-            dmax_old = dmax[j]
-            rate = (d_new - d_old) * inv_dt
-            # a one-way member has no sets to read or write, nor a reach other than its largest deformation
+            d_old = S[j, SD]
+            f_old = S[j, SF]
+            dmax_old = S[j, SDMAX]
+            # one call site: member_step is inlined, both laws with it
+            force, zcj, ztj, dw, dwb, rare = member_step(d_new, p, d_old, f_old, dmax_old, S[j, SZC], S[j, SZT],
+                                                         unloading, two_way, inv_vs, inv_dt)
+            # a one-way member has no sets to write, nor a reach other than its largest deformation
             if p[TWO] > 0.0:
-                zc_old = zc[j]
-                zt_old = zt[j]
-                force, zcj, ztj, dw, dwb, rare = two_way_common(d_new, p, d_old, f_old, zc_old, zt_old, two_way)
-                if rare:
-                    dw, dwb = member_rare(d_new, rate, p, d_old, f_old, dmax_old, zc_old, zt_old, unloading, two_way,
-                                          inv_vs, force, dw)
-                    if abs(d_new) > p[L] and np.isnan(M[j, CONSUMED_T]):  # a step that crosses L is a rare one
-                        M[j, CONSUMED_T] = t
-                zc[j] = zcj
-                zt[j] = ztj
+                S[j, SZC] = zcj
+                S[j, SZT] = ztj
                 reach = abs(d_new)
                 if reach > M[j, MAX_REACH]:
                     M[j, MAX_REACH] = reach
             else:
-                force, dw, dwb, rare = one_way_common(d_new, rate, p, d_old, f_old, dmax_old, unloading, inv_vs)
-                if rare:
-                    dw, dwb = member_rare(d_new, rate, p, d_old, f_old, dmax_old, 0.0, 0.0, unloading, two_way,
-                                          inv_vs, force, dw)
-                    if d_new > p[L] and np.isnan(M[j, CONSUMED_T]):
-                        M[j, CONSUMED_T] = t
+                reach = d_new
+            # a member is consumed the first step it passes L: a step that crosses L is a rare one
+            if rare and reach > p[L] and np.isnan(M[j, CONSUMED_T]):
+                M[j, CONSUMED_T] = t
             # the largest deformation, also the summary's (and a one-way member's reach), written at the end
-            dmax[j] = d_new if d_new > dmax_old else dmax_old
-            w[j] += dw
-            wb[j] += dwb
-            f[j] = force
-            d[j] = d_new
+            S[j, SDMAX] = d_new if d_new > dmax_old else dmax_old
+            S[j, SW] += dw
+            S[j, SWB] += dwb
+            S[j, SF] = force
+            S[j, SD] = d_new
             acc[rj] -= force * im[rj]
             acc[fj] += force * im[fj]
         for i in range(n_free):
@@ -541,12 +554,12 @@ def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_w
         countdown -= 1
         if countdown == 0:
             countdown = record_every
-            closure_max = _closure(v, inv_mass, w, e0, contact, M, closure_max)
+            closure_max = _closure(v, inv_mass, S, e0, contact, M, closure_max)
             if not closure_max <= DIVERGED_CLOSURE:  # NaN too: the integration has failed, stop here
                 diverged_t = t
                 break
             if recording:
-                _record(step // record_every, t, x, v, acc, d, f, w, wb, rear, front, P, t_rec, x_rec, v_rec, a_rec,
+                _record(step // record_every, t, x, v, acc, S, rear, front, P, t_rec, x_rec, v_rec, a_rec,
                         d_rec, f_rec, w_rec, wb_rec, z_rec, b_rec)
     ke = 0.0
     for i in range(n_free):
@@ -559,15 +572,15 @@ def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_w
     scalars[CLOSURE_MAX] = closure_max
     scalars[DIVERGED_T] = diverged_t
     for j in range(n_members):
-        M[j, MAX_D] = dmax[j]
+        M[j, MAX_D] = S[j, SDMAX]
         if not P[j, TWO] > 0.0:
-            M[j, MAX_REACH] = dmax[j]
-        M[j, WORK_END] = w[j]
-        M[j, WORK_BEYOND_END] = wb[j]
+            M[j, MAX_REACH] = S[j, SDMAX]
+        M[j, WORK_END] = S[j, SW]
+        M[j, WORK_BEYOND_END] = S[j, SWB]
 
 
 @njit(cache=True, error_model="numpy")
-def _closure(v, inv_mass, w, e0, contact, M, closure_max):
+def _closure(v, inv_mass, S, e0, contact, M, closure_max):
     """Fold the energy ledger and the least work of each member into the summary; returns closure_max.
 
     NaN propagates (a failed integration must not look closed), and so does a mass carrying more
@@ -580,16 +593,16 @@ def _closure(v, inv_mass, w, e0, contact, M, closure_max):
         total += ke
         if ke > (1.0 + DIVERGED_CLOSURE) * e0:
             return np.inf
-    for j in range(w.shape[0]):
-        total += w[j]
-        if w[j] < M[j, WORK_MIN]:
-            M[j, WORK_MIN] = w[j]
+    for j in range(S.shape[0]):
+        total += S[j, SW]
+        if S[j, SW] < M[j, WORK_MIN]:
+            M[j, WORK_MIN] = S[j, SW]
     err = abs(e0 - total) / e0
     return err if not err <= closure_max else closure_max
 
 
 @njit(cache=True, error_model="numpy")
-def _record(row, t, x, v, acc, d, f, w, wb, rear, front, P, t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec, wb_rec,
+def _record(row, t, x, v, acc, S, rear, front, P, t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec, wb_rec,
             z_rec, b_rec):
     """Write one history row (x, v, acc may carry a barrier slot past the free masses)."""
     t_rec[row] = t
@@ -598,16 +611,16 @@ def _record(row, t, x, v, acc, d, f, w, wb, rear, front, P, t_rec, x_rec, v_rec,
         v_rec[row, i] = v[i]
         a_rec[row, i] = acc[i]
     barrier = 0.0  # summed in the members' order, as the step loop once did
-    for j in range(d.shape[0]):
-        d_rec[row, j] = d[j]
-        f_rec[row, j] = f[j]
-        w_rec[row, j] = w[j]
-        wb_rec[row, j] = wb[j]
-        z_rec[row, j] = zone(d[j], params(P, j))
+    for j in range(S.shape[0]):
+        d_rec[row, j] = S[j, SD]
+        f_rec[row, j] = S[j, SF]
+        w_rec[row, j] = S[j, SW]
+        wb_rec[row, j] = S[j, SWB]
+        z_rec[row, j] = zone(S[j, SD], params(P, j))
         if rear[j] < 0:
-            barrier -= f[j]
+            barrier -= S[j, SF]
         if front[j] < 0:
-            barrier += f[j]
+            barrier += S[j, SF]
     b_rec[row] = barrier
 
 
@@ -615,6 +628,8 @@ def compiled(dispatcher):
     """True if a kernel function is compiled in this process or cached on disk (its first call is quick)."""
     from pathlib import Path
 
+    if not hasattr(dispatcher, "py_func"):  # numba's JIT switched off (NUMBA_DISABLE_JIT): nothing compiles
+        return True
     if dispatcher.overloads:  # cheaper to ask than `signatures`, which lists them
         return True
     module = dispatcher.py_func.__module__.rsplit(".", 1)[-1]

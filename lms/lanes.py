@@ -8,28 +8,31 @@ expressions `lms.kernel` computes on its branches, in the same order, so that ea
 equal its `run_single` bit for bit (tests/test_energy.py, tests/test_lanes.py).
 
 The few steps whose work needs an exact piece (a member engaging or letting go, crossing its
-crushable length, on a solid stack, a clipped mount along a bound) are flagged in the vector loop
-and booked afterwards, lane by lane, by `lms.kernel.member_rare`, the single run's own code.
+crushable length, on a solid stack, a clipped mount along a bound) are flagged in the vector loop,
+which leaves those lanes' state as it was; they are then stepped again, lane by lane, by
+`lms.kernel.member_step`, the single run's own code.
 
 Blocks of `LANES` designs are spread over the threads; the last block is filled up with copies of
 its last design, whose results are dropped.
 """
 from __future__ import annotations
 
-import numpy as np
-from numba import njit, prange
+import warnings
 
-from .kernel import member_rare
+import numpy as np
+from numba import config, njit, prange, types
+from numba.extending import intrinsic
+
+from .kernel import member_step
 from . import layout
 from .layout import (
     G, N_PARAMS, ELASTIC, PAPER_SIGN, PRANDTL, PEAK_G, PEAK_T, STOP_T, KE_END, CLOSURE_MAX, DIVERGED_T,
     DIVERGED_CLOSURE, MAX_D, MAX_REACH, CONSUMED_T, WORK_END, WORK_BEYOND_END, WORK_MIN,
 )
 
-# Designs a block steps together: six AVX2 registers of float64. At 16 LLVM unrolls the short loops
-# over the lanes (the masses, the forces onto them) lane by lane instead of vectorising them; 32 run a
-# large batch a little faster again but leave a thread idle in a small one (a search's generation of
-# 80 designs is 3 blocks): benchmarks/lanes_ab.py, and the README's Speed section.
+# Designs a block steps together: three AVX-512 registers of float64 (six AVX2 ones). 16 ran 1.4x
+# slower; 32 run a large batch 8 % faster but a search's generation of 80 designs (3 blocks, a thread
+# idle) 5 % slower: benchmarks/lanes_ab.py, and the README's Speed section.
 LANES = 24
 # Lane indices and row offsets are unsigned: an index the compiler knows is not negative needs no
 # wraparound select, which would hide from it that a lane loop touches consecutive addresses.
@@ -78,11 +81,11 @@ def _h(d, k, l, kub):
 # A block's state lives in three flat arrays, a lane's value of a row at (row * LANES + lane) from
 # the row's base, so that the compiler sees every row a lane loop touches at a constant offset from
 # one pointer: nothing to rule out about aliasing, and the loop runs on vector registers.
-# Member rows, ST[(j * N_ROWS + row) * LANES + lane]: the state, the summary, and a step's scratch
-# (the values before the step, for the exact pieces of a rare step).
-D_, F_, DMAX_, ZC_, ZT_, WK_, WB_, MXR_, CONS_, WMIN_, DO_, FO_, DMO_, ZCO_, ZTO_, DW_, RARE_ = \
-    (np.uint64(r) for r in range(17))
-N_ROWS = 17
+# Member rows, ST[(j * N_ROWS + row) * LANES + lane]: the state, the summary, and the step's rare flag.
+# (A rare lane keeps its state of before the step, and `_rare_lanes` steps it again with the single
+# run's own member_step: no copy of the state is made each step for it.)
+D_, F_, DMAX_, ZC_, ZT_, WK_, WB_, MXR_, CONS_, WMIN_, RARE_ = (np.uint64(r) for r in range(11))
+N_ROWS = 11
 # Mass rows, MS[(i * N_MASS_ROWS + row) * LANES + lane]; the barrier is the last mass, at x = 0 with 1/m = 0.
 X_, V_, A_, IM_, VMIN_ = (np.uint64(r) for r in range(5))
 N_MASS_ROWS = 5
@@ -92,9 +95,48 @@ N_LANE_ROWS = 11
 
 
 @njit(cache=True, error_model="numpy")
+def _aligned(n):
+    """n zeros starting on a 64-byte boundary, so that a row's vectors of 8 doubles never straddle two
+    cache lines (numba's allocations were 32-byte aligned here: a block ran 10-15 % slower on such rows)."""
+    raw = np.zeros(n + 8)
+    skip = ((64 - raw.ctypes.data % 64) % 64) // 8
+    return raw[skip:skip + n]
+
+
+@intrinsic
+def _wide_vectors(typingctx):
+    """Let LLVM vectorise the calling function's loops 512 bits wide where the CPU has AVX-512.
+
+    LLVM's tuning for recent Intel server cores keeps vectors at 256 bits unless a function asks for
+    more (clang's -mprefer-vector-width=512). The block asks: 8 designs a vector instead of 4, the same
+    IEEE operations, so the same numbers; on this project's machine (a Xeon of the Sapphire/Emerald
+    Rapids kind) a block ran 1.4x faster a design-step for it (benchmarks/lanes_ab.py, README's Speed
+    section). On a CPU without AVX-512 the vectors stay at 256 bits; on all, the calling function is
+    kept out of its callers (noinline). Should llvmlite refuse the attribute, the block compiles
+    without it, with a warning.
+    """
+    def codegen(context, builder, signature, args):
+        try:
+            # a string attribute is LLVM's own vocabulary; llvmlite's set only takes the keyword ones
+            set.add(builder.function.attributes, '"prefer-vector-width"="512"')
+            builder.function.attributes.add("noinline")  # inlined, the caller's preference would win
+        except Exception as error:  # an llvmlite that changed its attribute sets: lose the speed, not the batch
+            warnings.warn(f"lms.lanes: compiling the batch kernel without 512-bit vectors ({error})", stacklevel=1)
+        return context.get_dummy_value()
+    return types.none(), codegen
+
+
+# numba's JIT switched off (NUMBA_DISABLE_JIT, for debugging) runs the block as Python, where an
+# intrinsic cannot be called
+_COMPILED = not config.DISABLE_JIT
+
+
+@njit(cache=True, error_model="numpy")
 def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, inv_vs, dt, n_steps, record_every,
            lo, keep, acc_out, scalars, M, v_min, v_end):
     """Step the designs lo .. lo + LANES - 1 of the batch (see `run_lanes`)."""
+    if _COMPILED:
+        _wide_vectors()
     n_designs, nm = P.shape[0], P.shape[1]
     nf = inv_mass.shape[1]
     W = _U
@@ -103,13 +145,13 @@ def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, 
     src = np.empty(LANES, np.int64)
     for k in range(LANES):
         src[k] = min(lo + k, n_designs - 1)
-    Q = np.empty(nm * N_PARAMS * LANES)
+    Q = _aligned(nm * N_PARAMS * LANES)
     for j in range(nm):
         for c in range(N_PARAMS):
             for k in range(W):
                 Q[np.uint64((j * N_PARAMS + c) * LANES) + k] = P[src[k], j, c]
-    MS = np.zeros((nf + 1) * N_MASS_ROWS * LANES)
-    LS = np.zeros(N_LANE_ROWS * LANES)
+    MS = _aligned((nf + 1) * N_MASS_ROWS * LANES)
+    LS = _aligned(N_LANE_ROWS * LANES)
     for k in range(W):
         for i in range(nf):
             m = np.uint64(i * N_MASS_ROWS * LANES)
@@ -129,7 +171,7 @@ def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, 
         rr[j] = rear[j] if rear[j] >= 0 else nf
         ff[j] = front[j] if front[j] >= 0 else nf
         two[j] = P[src[0], j, TWO] > 0.0  # the topology: alike in every design of a batch
-    ST = np.zeros(nm * N_ROWS * LANES)
+    ST = _aligned(nm * N_ROWS * LANES)
     for j in range(nm):
         s = np.uint64(j * N_ROWS * LANES)
         for k in range(W):
@@ -164,7 +206,7 @@ def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, 
             else:
                 n_rare = _one_way_lanes(Q, ST, MS, j, rr[j], ff[j], unloading, inv_vs, inv_dt)
             if n_rare > 0:
-                _rare_lanes(Q, ST, j, unloading, two_way, inv_vs, inv_dt, t)
+                _rare_lanes(Q, ST, MS, j, rr[j], ff[j], unloading, two_way, inv_vs, inv_dt, t)
             # both ends in one loop; what a barrier end (1/m = 0) gets is never read
             s = np.uint64(j * N_ROWS * LANES)
             mr = np.uint64(rr[j] * N_MASS_ROWS * LANES)
@@ -210,27 +252,34 @@ def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, 
 
 
 @njit(cache=True, error_model="numpy")
-def _rare_lanes(Q, ST, j, unloading, two_way, inv_vs, inv_dt, t):
-    """Book the exact work of member j's rare steps, lane by lane, with `lms.kernel.member_rare`."""
+def _rare_lanes(Q, ST, MS, j, r, fr, unloading, two_way, inv_vs, inv_dt, t):
+    """Step member j again in each lane its vector loop flagged rare, with `lms.kernel.member_step`."""
     W = _U
-    q = np.uint64(j * N_PARAMS * LANES)
-    s = np.uint64(j * N_ROWS * LANES)
+    q, s, xr, xf = _bases(j, r, fr)
     for k in range(W):
         if ST[s + RARE_ * W + k] != 0.0:
             p = (Q[q + C * W + k], Q[q + DP * W + k], Q[q + DS * W + k], Q[q + L * W + k], Q[q + FP * W + k],
                  Q[q + FS * W + k], Q[q + K * W + k], Q[q + FB * W + k], Q[q + KB * W + k], Q[q + KUB * W + k],
                  Q[q + TWO * W + k], Q[q + STACK * W + k], Q[q + Z2S * W + k], Q[q + KS * W + k],
                  Q[q + YB * W + k], Q[q + INVK * W + k])
-            d1 = ST[s + D_ * W + k]
-            d0 = ST[s + DO_ * W + k]
-            w, wb = member_rare(d1, (d1 - d0) * inv_dt, p, d0,
-                                ST[s + FO_ * W + k], ST[s + DMO_ * W + k], ST[s + ZCO_ * W + k], ST[s + ZTO_ * W + k],
-                                unloading, two_way, inv_vs, ST[s + F_ * W + k], ST[s + DW_ * W + k])
-            ST[s + WK_ * W + k] += w  # the vector loop left a rare step's totals as they were
+            d1 = MS[xr + k] - MS[xf + k] - Q[q + C * W + k]
+            dm0 = ST[s + DMAX_ * W + k]
+            force, zc, zt, w, wb, rare = member_step(d1, p, ST[s + D_ * W + k], ST[s + F_ * W + k], dm0,
+                                                     ST[s + ZC_ * W + k], ST[s + ZT_ * W + k], unloading, two_way,
+                                                     inv_vs, inv_dt)
+            ST[s + D_ * W + k] = d1
+            ST[s + F_ * W + k] = force
+            ST[s + DMAX_ * W + k] = d1 if d1 > dm0 else dm0
+            ST[s + ZC_ * W + k] = zc
+            ST[s + ZT_ * W + k] = zt
+            ST[s + WK_ * W + k] += w
             ST[s + WB_ * W + k] += wb
+            two = Q[q + TWO * W + k] > 0.0
+            reach = abs(d1) if two else d1
+            if two and reach > ST[s + MXR_ * W + k]:
+                ST[s + MXR_ * W + k] = reach
             # a member is consumed the first step it passes L: a step that crosses L is a rare one
-            reach = abs(d1) if p[TWO] > 0.0 else d1
-            if reach > p[L] and np.isnan(ST[s + CONS_ * W + k]):
+            if rare and reach > Q[q + L * W + k] and np.isnan(ST[s + CONS_ * W + k]):
                 ST[s + CONS_ * W + k] = t
 
 
@@ -274,27 +323,27 @@ def _bases(j, r, fr):
 def _book(ST, s, k, d0, f0, dm0, d1, force, work, beyond, rare, two, reach):
     """Commit a member's step in lane k; 1 if it is rare, else 0.
 
-    Keeps the values before the step (a rare step's exact pieces need them), writes the new state,
-    adds the step's work unless it is rare (`_rare_lanes` adds its exact work) and folds the reach.
+    A rare lane keeps its state of before the step (`_rare_lanes` steps it again); any other takes
+    the new state, adds the step's work and folds the reach.
     two : the member is two-way (a one-way member's reach is its largest deformation, kept in DMAX_).
     """
     W = _U
-    ST[s + DO_ * W + k] = d0
-    ST[s + FO_ * W + k] = f0
-    ST[s + DMO_ * W + k] = dm0
-    ST[s + D_ * W + k] = d1
-    ST[s + F_ * W + k] = force
-    ST[s + DMAX_ * W + k] = d1 if d1 > dm0 else dm0
-    ST[s + DW_ * W + k] = work
+    # every new value computed before the selects: a select between loaded and computed values keeps
+    # the rows contiguous (a sum inside a select's arm had made LLVM scatter the store)
     wk = ST[s + WK_ * W + k]
     wb = ST[s + WB_ * W + k]
-    added = wk + work  # both sums before the selects: a select between loaded and summed values keeps
-    added_beyond = wb + beyond  # the rows contiguous (either sum inside its arm made LLVM scatter the store)
+    added = wk + work
+    added_beyond = wb + beyond
+    dm1 = d1 if d1 > dm0 else dm0
+    ST[s + D_ * W + k] = d0 if rare else d1
+    ST[s + F_ * W + k] = f0 if rare else force
+    ST[s + DMAX_ * W + k] = dm0 if rare else dm1
     ST[s + WK_ * W + k] = wk if rare else added
     ST[s + WB_ * W + k] = wb if rare else added_beyond
     if two:
         mxr = ST[s + MXR_ * W + k]
-        ST[s + MXR_ * W + k] = reach if reach > mxr else mxr
+        folded = reach if reach > mxr else mxr
+        ST[s + MXR_ * W + k] = mxr if rare else folded
     ST[s + RARE_ * W + k] = 1.0 if rare else 0.0
     return 1 if rare else 0
 
@@ -383,11 +432,9 @@ def _prandtl_lanes(Q, ST, MS, j, r, fr):
         out_old = abs(d0) > l
         out_new = abs(d1) > l
         same_side = d0 * d1 > 0.0
-        ST[s + ZCO_ * W + k] = z_c
-        ST[s + ZTO_ * W + k] = z_t
-        ST[s + ZC_ * W + k] = z_new if (yielded and compressive) else z_c
-        ST[s + ZT_ * W + k] = z_new if (yielded and tensile) else z_t
         rare = (out_old != out_new) or (out_old and out_new and not same_side)
+        ST[s + ZC_ * W + k] = z_new if (yielded and compressive and not rare) else z_c
+        ST[s + ZT_ * W + k] = z_new if (yielded and tensile and not rare) else z_t
         n_rare += _book(ST, s, k, d0, f0, dm0, d1, force, work, work if (out_old and out_new and same_side) else 0.0,
                         rare, True, abs(d1))
     return n_rare
@@ -419,8 +466,6 @@ def _clipped_lanes(Q, ST, MS, j, r, fr):
         out_new = abs(d1) > l
         same_side = d0 * d1 > 0.0
         rare = (not (lower < trial < upper)) or (out_old != out_new) or (out_old and out_new and not same_side)
-        ST[s + ZCO_ * W + k] = ST[s + ZC_ * W + k]
-        ST[s + ZTO_ * W + k] = ST[s + ZT_ * W + k]
         n_rare += _book(ST, s, k, d0, f0, dm0, d1, force, work, work if (out_old and out_new and same_side) else 0.0,
                         rare, True, abs(d1))
     return n_rare

@@ -29,6 +29,14 @@ def test_sweep_speed_compares_local_and_dask_bit_for_bit(tmp_path):
     assert "local and dask rows identical bit for bit: True" in out
 
 
-def test_lanes_ab_compares_two_builds_bit_for_bit():
+def test_lanes_ab_compares_two_builds_bit_for_bit(tmp_path):
     out = _run("benchmarks/lanes_ab.py", "--lanes-a", "16", "--lanes-b", "32", "--designs", "40", "--rounds", "1")
     assert "A (16 lanes)" in out and "B (32 lanes)" in out and "(outputs equal bit for bit)" in out
+    # build A from another version of the file: here one that asks LLVM for no wide vectors
+    other = tmp_path / "lanes_narrow.py"
+    source = (ROOT / "lms" / "lanes.py").read_text()
+    assert source.count("        _wide_vectors()\n") == 1
+    other.write_text(source.replace("        _wide_vectors()\n", "        pass\n"))
+    out = _run("benchmarks/lanes_ab.py", "--source-a", str(other), "--lanes-a", "24", "--lanes-b", "24",
+               "--designs", "30", "--rounds", "1")
+    assert f"A (24 lanes, from {other})" in out and "(outputs equal bit for bit)" in out

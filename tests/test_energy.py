@@ -31,7 +31,10 @@ PASSIVE_TOL = 1e-12
 # kink of a law), the ledger moves off the Verlet identity by at most s dd^2 / 2 in that step, s the
 # slope of the piece (`kinks`); what is left is rounding and a Prandtl member's yields away from
 # zone boundaries (its work is its stored energy's change plus f dz): 1e-7 E0 bounds it for every
-# reading of the paper's car (5e-9 to 7e-9 measured).
+# reading of the paper's car (5e-9 to 7e-9 measured). One exact piece sits on a jump of the law: a
+# solid stack crossing L under rigid unloading (F_B + K_B (d - L) beyond, 0 inside once yielded); the
+# kernel books the stack's energy exactly there while the step applied half of each side's force, so
+# the ledger moves off the identity by up to half the jump times the travel too (`stack_jumps`).
 BOOKING_TOL = 1e-7
 
 
@@ -81,6 +84,30 @@ def kinks(result):
     return sum(member_kinks(result, j) for j in range(len(result.design.members))) / result.e0_j
 
 
+def stack_jumps(result):
+    """Running sum over E0 of |jump| |dd| / 2 on the steps a solid stack crosses L (see BOOKING_TOL).
+
+    The jump is the part of the step's force change that the stack's stiffness cannot explain,
+    max(0, |df| - K_B |dd|).
+    """
+    from lms import kernel
+    from lms.simulate import member_table
+
+    h = result.history
+    P = member_table(result.design, result.options)
+    total = np.zeros(len(h))
+    for j, member in enumerate(result.design.members):
+        if not P[j, kernel.STACK] > 0.0:
+            continue
+        z = h[f"zone_{member.id}"].to_numpy()
+        crossing = (np.minimum(z[1:], z[:-1]) < 4) & (np.maximum(z[1:], z[:-1]) == 4)
+        dd = np.abs(np.diff(h[f"deformation_{member.id}_m"].to_numpy()))
+        df = np.abs(np.diff(h[f"force_{member.id}_N"].to_numpy()))
+        jump = np.where(crossing, 0.5 * np.maximum(0.0, df - P[j, kernel.KB] * dd) * dd, 0.0)
+        total += np.concatenate([[0.0], np.cumsum(jump)])
+    return total / result.e0_j
+
+
 def jumps(result, member_id):
     """Cumulative sum of |jump| |dd| / 2 over the steps of one member [J], at every recorded step.
 
@@ -118,7 +145,7 @@ def assert_ledger(result):
     e0 = result.e0_j
     work = h[[f"work_{m}_J" for m in result.design.member_ids]].sum(axis=1)
     signed = (e0 - h["kinetic_energy_J"] - work - h["contact_loss_J"]) / e0
-    assert np.all(np.abs(signed + shadow(result)) <= BOOKING_TOL + kinks(result))
+    assert np.all(np.abs(signed + shadow(result)) <= BOOKING_TOL + kinks(result) + stack_jumps(result))
     assert result.energy_closure_error == pytest.approx(signed.abs().max(), rel=1e-6, abs=1e-12)
     assert_passive(result)
 
@@ -168,6 +195,26 @@ def random_designs(draw):
     options = lms.Options(unloading=unloading, bottoming=bottoming, two_way=two_way, t_end_s=0.1,
                           stiff_factor=draw(st.floats(1.0, 20.0)), stack_stiffness_npm=draw(st.floats(1e7, 1e9)))
     return design, dataclasses.replace(options, dt_s=largest_step(design, options), record_every=1)
+
+
+def test_closure_across_a_stack_released_into_rigid_unloading(dataset):
+    # hypothesis found it: the torque box comes back inside L off its solid stack, where rigid
+    # unloading holds no force; the step applies half of 92.8 kN over 97 um, the stack returns its
+    # 6.65 J exactly: 2.15 J (1.9e-5 E0) off the Verlet identity, more than kinks alone allow
+    design = dataset.design("normal")
+    for member in design.member_ids:
+        design = design.with_member(member, energy_index=0.0)
+    design = design.with_member("torque_box", energy_index=0.25).with_member("front_frame", energy_index=0.5)
+    design = design.with_mass("body", mass_kg=1500.0).with_mass("engine", mass_kg=255.0)
+    design = dataclasses.replace(design.with_member("radiator", clearance_m=0.0), v0_mps=11.0, gamma=1.0)
+    options = lms.Options(unloading="rigid", bottoming="stack", two_way="prandtl", stack_stiffness_npm=1e7, t_end_s=0.1,
+                          dt_s=1e-5, record_every=1)
+    result = lms.simulate(design, options)
+    h = result.history
+    work = h[[f"work_{m}_J" for m in design.member_ids]].sum(axis=1)
+    off = np.abs((result.e0_j - h["kinetic_energy_J"] - work - h["contact_loss_J"]) / result.e0_j + shadow(result))
+    assert (off - BOOKING_TOL - kinks(result)).max() > 5e-6  # kinks alone do not cover the jump: fails by 6e-6 E0
+    assert_ledger(result)  # and within half the jump times the travel
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -6,6 +6,8 @@ middle of a block, and with the accelerations a history-keeping batch keeps.
 """
 import dataclasses
 import itertools
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -189,3 +191,78 @@ def test_kept_accelerations_must_name_moving_masses():
     for keep in ([inv_mass.shape[1]], [-1]):  # the barrier's slot, and an index before the first mass
         with pytest.raises(ValueError, match="expected indices of moving masses"):
             run_arrays(P, 1.0 / inv_mass, rear, front, v0, e0, contact, options, accelerations=keep)
+
+
+def test_block_arrays_start_on_a_cache_line():
+    for n in (1, 7, 8, 24 * 17, 8 * 16 * lanes.LANES):
+        for _ in range(5):  # allocations land at different addresses
+            a = lanes._aligned(n)
+            assert a.shape == (n,) and a.ctypes.data % 64 == 0 and not a.any()
+
+
+def _attributes_of(ir, name_part):
+    """The attributes of the LLVM function whose name holds name_part: its define line's and its group's."""
+    define = next(line for line in ir.splitlines() if line.startswith("define") and name_part in line)
+    groups = dict(re.findall(r"^attributes (#\d+) = \{(.*)\}$", ir, flags=re.M))
+    return define.rsplit(")", 1)[1] + " ".join(groups.get(g, "") for g in re.findall(r"#\d+", define.rsplit(")", 1)[1]))
+
+
+def test_wide_vectors_marks_its_caller_for_512_bit_vectors():
+    from numba import njit
+
+    def wide_axpy(a, b):
+        lanes._wide_vectors()
+        for i in range(a.shape[0]):
+            a[i] = 2.0 * a[i] + b[i]
+
+    wide = njit(wide_axpy)
+    x = np.ones(64)
+    wide(x, x.copy())
+    assert np.array_equal(x, np.full(64, 3.0))
+    attributes = _attributes_of("\n".join(wide.inspect_llvm().values()), "wide_axpy")
+    assert '"prefer-vector-width"="512"' in attributes and "noinline" in attributes
+
+
+def test_the_block_runs_on_512_bit_vectors_on_avx512_and_only_with_the_attribute(tmp_path):
+    import importlib.util
+
+    import llvmlite.binding as ll
+
+    if not ll.get_host_cpu_features().get("avx512f", False):
+        pytest.skip("no AVX-512 on this CPU: the attribute changes nothing here")
+    path = Path(__file__).resolve().parent.parent / "benchmarks" / "lanes_ab.py"
+    spec = importlib.util.spec_from_file_location("lanes_ab_for_test", path)
+    lanes_ab = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(lanes_ab)
+    source = Path(lanes.__file__).read_text()
+    narrow_file = tmp_path / "lanes_without_wide_vectors.py"
+    narrow_file.write_text(source.replace("        _wide_vectors()\n", "        pass\n"))
+    options = lms.Options(t_end_s=0.001)
+    inputs = arrays(random_designs(3, 5), options)
+    registers = {}
+    for name, path in (("wide", Path(lanes.__file__)), ("narrow", narrow_file)):
+        module = lanes_ab.build(f"lanes_{name}", lanes.LANES, path)
+        P, inv_mass, rear, front, v0, e0, contact = inputs
+        n, nm, nf = P.shape[0], P.shape[1], inv_mass.shape[1]
+        out = (np.empty((n, layout.N_SCALARS)), np.empty((n, nm, layout.N_MEMBER_SUMMARY)), np.empty((n, nf)),
+               np.empty((n, nf)))
+        module.run_lanes(*inputs, 0, *laws(options), np.empty(0, np.int64), np.empty((0, 0, 0)), *out)
+        asm = "\n".join(module._block.inspect_asm().values())
+        registers[name] = ("zmm" in asm, "ymm" in asm)
+    assert registers["wide"][0], "the block's loops are not 512 bits wide"
+    assert not registers["narrow"][0] and registers["narrow"][1], "without the attribute LLVM chose 512 bits itself"
+
+
+def test_a_batch_runs_with_numbas_jit_switched_off():
+    import subprocess
+    import sys
+
+    code = ("import lms; d = lms.load_dataset().design('normal'); o = lms.Options(t_end_s=0.001); "
+            "f = lms.simulate_batch([d, d.with_member('radiator', energy_index=0.1)], o); "
+            "print(repr(f['peak_body_decel_g'].tolist()))")
+    done = subprocess.run([sys.executable, "-c", code], env={**__import__("os").environ, "NUMBA_DISABLE_JIT": "1"},
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    design = lms.load_dataset().design("normal")
+    compiled = lms.simulate_batch([design, design.with_member("radiator", energy_index=0.1)], lms.Options(t_end_s=0.001))
+    assert done.stdout.strip() == repr(compiled["peak_body_decel_g"].tolist())
