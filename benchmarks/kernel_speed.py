@@ -6,8 +6,10 @@ printed, and its peak beside the kernel's to show it is the same model. Each rou
 the other, the baseline, `lms.simulate` with only its summary read, `lms.simulate` with its history
 frame read, and a batch (`lms.simulate_batch` of 2,000 designs, set-up included, per design); every
 other round the kernels go first. A `simulate` contestant is called again and again over as much
-wall time as the baseline's call took, and its mean call counted, so that each spans a like stretch
-of the host's load (which changes within seconds here); the medians over the rounds give the ratios.
+wall time as a baseline call takes (the median of its calls so far, a warm-up call included), and
+its mean call counted, so that each spans a like stretch of the host's load (which changes within
+seconds here). A ratio is the median over the rounds of the round's baseline over the round's
+contestant (each round's pair measured next to each other); the times printed are medians.
 
 Then: the memory of a 10,000-design batch, and how the cost grows with the steps (one run) and
 with the designs (a batch).
@@ -84,18 +86,18 @@ def main():
 
     times = {"baseline": [], "single": [], "history": [], "batch": []}
     calls = peak = None
-    simulate_baseline(design, options)  # warm: scipy's and numpy's first calls are slower
+    warm = simulate_baseline(design, options)[2]  # scipy's and numpy's first calls are slower
     for k in range(args.rounds):
-        # each single-run contestant is called over as much wall time as the baseline's call took
-        # (its mean call): both then span a like stretch of the host's load, which here changes
-        # within seconds; every other round the kernels go first
+        # each single-run contestant is called over as much wall time as a baseline call takes (its
+        # mean call): both then span a like stretch of the host's load, which here changes within
+        # seconds; every other round the kernels go first
         def baseline():
             nonlocal peak, calls
             peak, calls, seconds = simulate_baseline(design, options)
             times["baseline"].append(seconds)
 
         def kernels():
-            budget = times["baseline"][-1] if times["baseline"] else 1.0
+            budget = statistics.median([warm, *times["baseline"]])
             times["single"].append(spread(lambda: lms.simulate(design, options).peak_body_decel_g, budget))
             times["history"].append(spread(lambda: lms.simulate(design, options).history, budget))
             times["batch"].append(clock(lambda: lms.simulate_batch(designs, options)) / len(designs))
@@ -111,7 +113,7 @@ def main():
     rows = [("single", "lms.simulate, summary only"), ("history", "lms.simulate, history frame read"),
             ("batch", f"lms.simulate_batch of {len(designs)}, per design")]
     for key, text in rows:
-        ratio = median["baseline"] / median[key]
+        ratio = statistics.median(b / c for b, c in zip(times["baseline"], times[key]))
         print(f"{text:<44} {median[key] * 1e3:10.3f} ms   {ratio:8.0f}x   (target {TARGETS[key]}x: "
               f"{'met' if ratio >= TARGETS[key] else 'NOT met'})")
 

@@ -320,26 +320,31 @@ def _check_step(design, options, automatic=None, given=()):
     """
     from .simulate import step_limits, stiffest_member
 
-    if automatic is not None and options.n_steps > MAX_STEPS:
-        member, slope, joined = stiffest_member(design, options)
-        masses = ", ".join(f"{mass} {kg:g} kg" for mass, kg in joined.items())
-        raise CliError(f"{automatic}: the largest stable step is {options.dt_s:.3g} s, {options.n_steps:,} steps for "
-                       f"--t-end = {options.t_end_s:g}: expected at most {MAX_STEPS:,} steps (member {member!r} is "
-                       f"tuned to {slope:.3g} N/m between {masses}: check masses.csv and members.csv, "
-                       f"whose masses and energy indices set it{''.join(f', and {flag}' for flag in given)})")
-    if options.n_steps > MAX_STEPS or options.n_steps // options.record_every > MAX_HISTORY_ROWS:
-        raise CliError(f"--t-end = {options.t_end_s:g} at --dt = {options.dt_s:g} (every {options.record_every}-th "
-                       f"step kept): expected at most {MAX_STEPS:,} steps and {MAX_HISTORY_ROWS:,} history rows")
-    remedies = {"unloading='paper-sign'": f"or a larger --sign-velocity than {options.sign_velocity_mps:g} m/s",
-                "bottoming='stack'": f"or a softer --stack-stiffness than {options.stack_stiffness_npm:g} N/m",
+    remedies = {"unloading='paper-sign'": f"a larger --sign-velocity than {options.sign_velocity_mps:g} m/s",
+                "bottoming='stack'": f"a softer --stack-stiffness than {options.stack_stiffness_npm:g} N/m",
                 "the stiffest member": "velocity Verlet's stability, omega dt <= 1: these masses are too light for "
                                        "these members"}
     laws = {"unloading='paper-sign'": "--unloading paper-sign", "bottoming='stack'": "--bottoming stack",
             "the stiffest member": "the stiffest member"}
-    for law, limit in step_limits(design, options).items():
+    limits = step_limits(design, options)
+    if automatic is not None and options.n_steps > MAX_STEPS:
+        too_many = (f"{automatic}: the largest stable step is {options.dt_s:.3g} s, {options.n_steps:,} steps for "
+                    f"--t-end = {options.t_end_s:g}: expected at most {MAX_STEPS:,} steps")
+        binding = min(limits, key=limits.get)
+        if binding != "the stiffest member":  # an explicit law's own limit, set by its option
+            raise CliError(f"{too_many} ({laws[binding]} sets it: {remedies[binding]})")
+        member, slope, joined = stiffest_member(design, options)
+        masses = ", ".join(f"{mass} {kg:g} kg" for mass, kg in joined.items())
+        raise CliError(f"{too_many} (member {member!r} is tuned to {slope:.3g} N/m between {masses}: check masses.csv "
+                       f"and members.csv, whose masses and energy indices set it"
+                       f"{''.join(f', and {flag}' for flag in given)})")
+    if options.n_steps > MAX_STEPS or options.n_steps // options.record_every > MAX_HISTORY_ROWS:
+        raise CliError(f"--t-end = {options.t_end_s:g} at --dt = {options.dt_s:g} (every {options.record_every}-th "
+                       f"step kept): expected at most {MAX_STEPS:,} steps and {MAX_HISTORY_ROWS:,} history rows")
+    for law, limit in limits.items():
         if options.dt_s > limit:
             raise CliError(f"--dt = {options.dt_s:g}: expected at most {limit:.3g} s for {laws[law]} "
-                           f"({remedies[law]})")
+                           f"({'or ' if law != 'the stiffest member' else ''}{remedies[law]})")
 
 
 def _finite_history(history):

@@ -475,13 +475,14 @@ def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_w
         v[i] = v0
         im[i] = inv_mass[i]
     # unsigned: a mass index read from memory then carries no wraparound code for negative indices,
-    # which four times a member cost a tenth of a step (1.12x)
+    # which four times a member cost a tenth of a step (1.12x, benchmarks/kernel_ab.py)
     r_of = np.empty(n_members, np.uint64)
     f_of = np.empty(n_members, np.uint64)
     for j in range(n_members):
         r_of[j] = rear[j] if rear[j] >= 0 else n_free
         f_of[j] = front[j] if front[j] >= 0 else n_free
-    # a member's state in one row: one pointer for the loop to keep, not seven (1.02-1.07x a step)
+    # a member's state in one row (7 columns, padded to 8: 64 bytes): one pointer for the loop to keep,
+    # not seven (1.02-1.07x a step, benchmarks/kernel_ab.py)
     S = np.zeros((n_members, 8))
     for j in range(n_members):
         S[j, SD] = -P[j, C]  # every mass starts at x = 0

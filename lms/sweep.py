@@ -98,11 +98,11 @@ _VECTOR_RULES = {
 }
 
 # Chunking: a chunk is one task (Dask) and one part file. Single-thread cost of the batch kernel
-# per member and step (lms.lanes: 0.20 ms a design of 8 members and 15,000 steps on 2 threads,
-# benchmarks/kernel_speed.py: about 27 ns a design-step on one thread); every
+# per member and step (lms.lanes: 0.20-0.30 ms a design of 8 members and 15,000 steps on 2 threads,
+# benchmarks/kernel_speed.py: about 30 ns a design-step on one thread); every
 # task is sized to run at least MIN_TASK_S on one thread, and a sweep is cut into at least
 # MIN_CHUNKS chunks (at most MAX_CHUNK designs each, unless the cost rule asks for more).
-COST_PER_MEMBER_STEP_S = 3.3e-9
+COST_PER_MEMBER_STEP_S = 3.8e-9
 MIN_TASK_S = 0.1
 MIN_CHUNKS = 32
 MAX_CHUNK = 4096

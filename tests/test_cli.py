@@ -348,3 +348,17 @@ def test_check_values_carry_no_rounding_noise(dataset, monkeypatch):
     monkeypatch.setattr(type(result), "summary", lambda self: summary)
     line = next(l for l in result.summary_table().splitlines() if "check front_share_min" in l)
     assert line.strip() == "check front_share_min        limit 0.65, value 0: FAIL", line
+
+
+@pytest.mark.parametrize("flags,law,remedy", [
+    (["--unloading", "paper-sign", "--sign-velocity", "1e-12"], "--unloading paper-sign",
+     "a larger --sign-velocity than 1e-12 m/s"),
+    (["--bottoming", "stack", "--stack-stiffness", "1e30"], "--bottoming stack", "a softer --stack-stiffness than"),
+])
+def test_a_step_too_fine_for_an_explicit_law_blames_its_option(dataset, capsys, flags, law, remedy):
+    # the automatic step is the smallest limit: here the law's own, not the stiffest member's (the
+    # fuzz test found the message blaming masses.csv and members.csv for --sign-velocity 1e-12)
+    assert main(["run", "--mode", "normal", "--t-end", "0.01", "--json", *flags]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and f"({law} sets it: {remedy}" in err
+    assert "masses.csv" not in err

@@ -69,7 +69,7 @@ def member_kinks(result, j):
     stack = P[j, kernel.STACK] > 0.0
     inside = max(P[j, kernel.K], P[j, kernel.KUB]) if stack else max(P[j, kernel.K], P[j, kernel.KB], P[j, kernel.KUB])
     crossing = (np.minimum(z[1:], z[:-1]) < 4) & (np.maximum(z[1:], z[:-1]) == 4)
-    slope = np.where(stack & crossing, P[j, kernel.KB], inside)
+    slope = np.where(stack & crossing, max(P[j, kernel.KB], inside), inside)
     return np.concatenate([[0.0], np.cumsum(np.where(switch, 0.5 * slope * np.diff(d) ** 2, 0.0))])
 
 
@@ -78,8 +78,9 @@ def kinks(result):
 
     A branch switch is a force going to or from zero or a change of load zone, charged at the
     member's steepest slope inside L (k and the unloading slope; the bottoming slope too, but on a
-    solid stack); a stack's crossing of L is charged at the stack's stiffness. There the kernel books
-    an exact piece, or the trapezoid misses the kink, by at most that much.
+    solid stack); a stack's crossing of L is charged at the steeper of the stack's stiffness and
+    those. There the kernel books an exact piece, or the trapezoid misses the kink, by at most that
+    much (a jump of the law at the crossing aside: `stack_jumps`).
     """
     return sum(member_kinks(result, j) for j in range(len(result.design.members))) / result.e0_j
 
@@ -87,23 +88,32 @@ def kinks(result):
 def stack_jumps(result):
     """Running sum over E0 of |jump| |dd| / 2 on the steps a solid stack crosses L (see BOOKING_TOL).
 
-    The jump is the part of the step's force change that the stack's stiffness cannot explain,
-    max(0, |df| - K_B |dd|).
+    The jump is the law's own at L on that step: the stack's force just beyond L, F_B, against the
+    member's force just inside it with the largest deformation and rate of the step (0 under rigid
+    unloading once yielded; F_S = F_B, no jump, under elastic unloading).
     """
     from lms import kernel
+    from lms.layout import UNLOADING_CODES
     from lms.simulate import member_table
 
     h = result.history
     P = member_table(result.design, result.options)
+    code = UNLOADING_CODES[result.options.unloading]
+    inv_vs = 1.0 / result.options.sign_velocity_mps
     total = np.zeros(len(h))
     for j, member in enumerate(result.design.members):
         if not P[j, kernel.STACK] > 0.0:
             continue
+        p = kernel.params(P, j)
         z = h[f"zone_{member.id}"].to_numpy()
-        crossing = (np.minimum(z[1:], z[:-1]) < 4) & (np.maximum(z[1:], z[:-1]) == 4)
-        dd = np.abs(np.diff(h[f"deformation_{member.id}_m"].to_numpy()))
-        df = np.abs(np.diff(h[f"force_{member.id}_N"].to_numpy()))
-        jump = np.where(crossing, 0.5 * np.maximum(0.0, df - P[j, kernel.KB] * dd) * dd, 0.0)
+        d = h[f"deformation_{member.id}_m"].to_numpy()
+        dmax = np.maximum.accumulate(d)  # the largest deformation up to each step (d starts at -clearance)
+        jump = np.zeros(len(d) - 1)
+        for i in np.nonzero((np.minimum(z[1:], z[:-1]) < 4) & (np.maximum(z[1:], z[:-1]) == 4))[0]:
+            rate = (d[i + 1] - d[i]) / result.options.dt_s
+            inner = kernel.one_way_force(p[kernel.L] * (1.0 - 1e-12), rate, p, dmax[i], code, inv_vs)
+            outer = kernel.one_way_force(p[kernel.L] * (1.0 + 1e-12), rate, p, dmax[i], code, inv_vs)
+            jump[i] = 0.5 * abs(outer - inner) * abs(d[i + 1] - d[i])
         total += np.concatenate([[0.0], np.cumsum(jump)])
     return total / result.e0_j
 
@@ -215,6 +225,16 @@ def test_closure_across_a_stack_released_into_rigid_unloading(dataset):
     off = np.abs((result.e0_j - h["kinetic_energy_J"] - work - h["contact_loss_J"]) / result.e0_j + shadow(result))
     assert (off - BOOKING_TOL - kinks(result)).max() > 5e-6  # kinks alone do not cover the jump: fails by 6e-6 E0
     assert_ledger(result)  # and within half the jump times the travel
+    # the step that comes back inside L: the ledger moves by exactly the trapezoid the step applied
+    # less the stack energy booked
+    d, f = h["deformation_torque_box_m"].to_numpy(), h["force_torque_box_N"].to_numpy()
+    w = h["work_torque_box_J"].to_numpy()
+    i = int(np.nonzero((d[:-1] > 0.25) & (d[1:] <= 0.25))[0][0]) + 1
+    assert f[i - 1] > 9e4 and f[i] == 0.0
+    trapezoid, booked = 0.5 * (f[i - 1] + f[i]) * (d[i] - d[i - 1]), w[i] - w[i - 1]
+    signed = (result.e0_j - h["kinetic_energy_J"] - work - h["contact_loss_J"]) + shadow(result) * result.e0_j
+    assert abs(signed[i] - signed[i - 1] - (trapezoid - booked)) < 1e-6
+    assert 2.0 < trapezoid - booked <= (stack_jumps(result)[i] - stack_jumps(result)[i - 1]) * result.e0_j
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
