@@ -381,7 +381,7 @@ def _run(args):
         automatic = f"dataset {args.dataset}, mode {args.mode}" + "".join(f", {flag}" for flag in given)
     else:
         automatic = None
-    _check_step(design, options, automatic, given if args.dt is None else ())
+    _check_step(design, options, automatic, given)  # `given` is read only where the step is automatic
     with np.errstate(all="ignore"), warnings.catch_warnings():  # a diverging run is refused below, in one line
         warnings.simplefilter("ignore", RuntimeWarning)
         result = simulate(design, options)
