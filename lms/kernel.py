@@ -29,12 +29,16 @@ stack or move a clipped mount along a bound. A member's parameters travel as a t
 floats (`params`), its state as plain numbers: no array views in the hot loop.
 
 Everything here works on plain arrays built by `lms.simulate`; the numba
-functions are compiled on first use and cached on disk.
+functions are compiled on first use and cached on disk. Those marked `compiled_only` have no
+Python entry point: call them from compiled code only (from Python they crash the interpreter).
 """
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
-from numba import njit
+from numba import config, njit, types
+from numba.extending import intrinsic
 
 from .layout import (  # noqa: F401 (re-exported: the kernel's vocabulary)
     G, C, DP, DS, L, FP, FS, K, FB, KB, KUB, TWO, STACK, Z2S, KS, YB, INVK, N_PARAMS, ELASTIC, RIGID,
@@ -49,15 +53,58 @@ _PAST = 1e-12
 # tensile sets, work, work beyond L.
 SD, SF, SDMAX, SZC, SZT, SW, SWB = range(7)
 
+# For what only compiled code calls: numba then builds no Python or C entry point for it, which was
+# about 2 s of the first run's 10 (numba's compile events, one process each: README, First run). Such a
+# function must not be called from Python: numba has no wrapper to call and the interpreter crashes
+# (tests/test_compile.py checks that no code of the project does). `params`, `envelope`,
+# `one_way_force` and `run_single` keep their Python entry point: tests and `lms.plots` call them.
+compiled_only = njit(cache=True, error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True)
 
-@njit(cache=True, error_model="numpy")
+
+def function_attributes(*attributes, lost):
+    """An intrinsic that gives the function calling it these LLVM function attributes.
+
+    attributes : LLVM's keywords ("alwaysinline", "noinline") or its quoted key-value strings
+    ('"prefer-vector-width"="512"'); lost : what a build without them lacks, for the warning given
+    should llvmlite refuse them (the function then compiles without, and computes the same).
+    """
+    @intrinsic
+    def mark(typingctx):
+        def codegen(context, builder, signature, args):
+            try:
+                for attribute in attributes:
+                    if attribute.startswith('"'):  # llvmlite's add() takes only the keyword ones
+                        set.add(builder.function.attributes, attribute)
+                    else:
+                        builder.function.attributes.add(attribute)
+            except Exception as error:  # an llvmlite that changed its attribute sets: lose the speed, not the run
+                warnings.warn(f"lms: {lost} ({error})", stacklevel=1)
+            return context.get_dummy_value()
+        return types.none(), codegen
+    return mark
+
+
+# Has LLVM inline the calling function wherever it is called. The per-step member code is inlined
+# into the step loops this way, not by numba's own `inline="always"`, which copies and types the
+# callee's IR again at every call site: that was 0.5-0.8 s of a first run's compile and 3-4 s of a
+# first batch's (`benchmarks/cold_start.py`), for code as fast (`benchmarks/kernel_ab.py`,
+# `benchmarks/lanes_ab.py`) and the same numbers.
+inline_into_callers = function_attributes("alwaysinline", lost="the member laws stay calls in the step loops")
+
+
+# numba's JIT switched off (NUMBA_DISABLE_JIT, for debugging) runs the kernel as Python, where an
+# intrinsic cannot be called
+_COMPILED = not config.DISABLE_JIT
+
+
+@njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
 def params(P, j):
     """Member j's row of the table as a tuple (the laws index it by the column constants)."""
     return (P[j, 0], P[j, 1], P[j, 2], P[j, 3], P[j, 4], P[j, 5], P[j, 6], P[j, 7], P[j, 8], P[j, 9], P[j, 10],
             P[j, 11], P[j, 12], P[j, 13], P[j, 14], P[j, 15])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
 def envelope(d, p):
     """Loading envelope F_env(d) of one member for d >= 0 [N]; 0 for d <= 0."""
     if d <= 0.0:
@@ -71,7 +118,7 @@ def envelope(d, p):
     return p[FB] + p[KB] * (d - p[L])
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def envelope_work(d, p):
     """Area under the envelope from 0 to d >= 0 [J] (its antiderivative)."""
     if d <= 0.0:
@@ -91,13 +138,15 @@ def envelope_work(d, p):
 
 # -- one-way members ------------------------------------------------------------------------------
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
 def one_way_force(d, rate, p, dmax, unloading, inv_vs):
     """Force of a one-way member at d [N], given its largest deformation before this step.
 
     d : deformation [m]; rate : its rate [m/s]; dmax : largest deformation so far [m];
     inv_vs : 1 / sign_velocity [s/m].
     """
+    if _COMPILED:
+        inline_into_callers()
     if p[STACK] > 0.0:
         if d > p[L]:
             return p[FB] + p[KB] * (d - p[L])  # a solid stack: elastic both ways
@@ -121,7 +170,7 @@ def one_way_force(d, rate, p, dmax, unloading, inv_vs):
     return 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def _branch_slope(d, p, dmax, unloading):
     """Slope of the linear branch through zero force a one-way member is on at d, or 0."""
     if p[STACK] > 0.0:
@@ -139,7 +188,7 @@ def _branch_slope(d, p, dmax, unloading):
     return 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def one_way_work(d_old, d_new, f_old, f_new, p, dmax_old, unloading):
     """Work done on one one-way member over one step [J].
 
@@ -165,7 +214,7 @@ def one_way_work(d_old, d_new, f_old, f_new, p, dmax_old, unloading):
 
 # -- two-way members ------------------------------------------------------------------------------
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def _elastic_force(d, p):
     """G(d): force along a two-way member's elastic line from d = 0 (slope k, KUB beyond L) [N]."""
     a = abs(d)
@@ -173,7 +222,7 @@ def _elastic_force(d, p):
     return g if d >= 0.0 else -g
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def _elastic_energy(d, p):
     """H(d) = integral of G from 0 to d [J]."""
     a = abs(d)
@@ -182,7 +231,7 @@ def _elastic_energy(d, p):
     return 0.5 * p[K] * inside * inside + p[K] * p[L] * outside + 0.5 * p[KUB] * outside * outside
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def _bottom_force(d, ks, p):
     """Force of the bottoming spring at d [N]: ks (|d| - L) beyond L, signed like d."""
     excess = abs(d) - p[L]
@@ -191,7 +240,7 @@ def _bottom_force(d, ks, p):
     return ks * excess if d >= 0.0 else -ks * excess
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def _yield_bound(x, p):
     """Yield force of a Prandtl member at an excursion x > 0 from its opposite set [N]."""
     if x <= p[L]:
@@ -199,7 +248,7 @@ def _yield_bound(x, p):
     return p[YB]
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def prandtl_force(d, d_old, f_old, zc, zt, p):
     """Force [N] of a Prandtl (elastic-plastic) two-way member at d, and whether it yields.
 
@@ -226,7 +275,7 @@ def prandtl_force(d, d_old, f_old, zc, zt, p):
     return trial + spring, 0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@compiled_only
 def prandtl_step(d, d_old, f_old, zc, zt, p):
     """Force [N], new sets zc, zt [m] and exact work [J] of a Prandtl member over one step.
 
@@ -234,6 +283,8 @@ def prandtl_step(d, d_old, f_old, zc, zt, p):
     the bottoming spring's) plus the dissipation f dz of the moving set (trapezoidal in z), so a
     member never books negative work: what it holds it returns, what it dissipated is gone.
     """
+    if _COMPILED:
+        inline_into_callers()
     force, code = prandtl_force(d, d_old, f_old, zc, zt, p)
     ks = p[KS]
     e_old = max(abs(d_old) - p[L], 0.0)
@@ -253,7 +304,7 @@ def prandtl_step(d, d_old, f_old, zc, zt, p):
     return force, zc, zt, work
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def clipped_step(d, d_old, f_old, p):
     """Force [N] of a clipped two-way member at d, and its exact work over the step [J].
 
@@ -289,7 +340,7 @@ def clipped_step(d, d_old, f_old, p):
 
 # -- one member, one step -------------------------------------------------------------------------
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def _beyond_share(d_old, d_new, f_old, f_new, work, f_edge, edge):
     """The part of a step's work done beyond the crushable length [J].
 
@@ -307,7 +358,7 @@ def _beyond_share(d_old, d_new, f_old, f_new, work, f_edge, edge):
     return 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def _stack_work(d_old, d_new, f_old, f_new, rate, p, dmax_old, unloading, inv_vs):
     """Work [J] of a one-way member on a solid stack over one step, and the part of it beyond L.
 
@@ -328,19 +379,21 @@ def _stack_work(d_old, d_new, f_old, f_new, rate, p, dmax_old, unloading, inv_vs
     return inside + beyond, beyond
 
 
-# Inlined into the step loop, with the force laws they call (one_way_force, prandtl_step, which are
-# inlined wherever they are called): a call boundary passing the parameter tuple costs more than the
-# member's law (run_single: 152 against 88 ns a step when LLVM was left to inline those two, which it
-# did not).
+# Inlined into the step loop by LLVM (`inline_into_callers`), with the force laws they call
+# (one_way_force, prandtl_step, inlined wherever they are called): a call boundary passing the
+# parameter tuple costs more than the member's law (run_single: 152 against 88 ns a step when LLVM was
+# left to decide, and did not inline those two).
 # Each returns what every step needs; where `rare` is true the step engages or lets go, crosses L,
 # bears on a solid stack or moves a clipped mount along a bound, and its work must come from
 # `member_rare`.
-@njit(cache=True, error_model="numpy", inline="always")
+@compiled_only
 def two_way_common(d_new, p, d_old, f_old, zc, zt, two_way):
     """A two-way member stepped from (d_old, f_old, sets zc, zt) to d_new.
 
     Returns (force [N], zc, zt [m], work, beyond-L work [J], rare).
     """
+    if _COMPILED:
+        inline_into_callers()
     if two_way == PRANDTL:
         f_new, zc_new, zt_new, w = prandtl_step(d_new, d_old, f_old, zc, zt, p)
         rare = False
@@ -361,12 +414,14 @@ def two_way_common(d_new, p, d_old, f_old, zc, zt, two_way):
     return f_new, zc_new, zt_new, w, wb, rare
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@compiled_only
 def one_way_common(d_new, rate, p, d_old, f_old, dmax, unloading, inv_vs):
     """A one-way member stepped from (d_old, f_old, largest deformation dmax) to d_new.
 
     Returns (force [N], work, beyond-L work [J], rare).
     """
+    if _COMPILED:
+        inline_into_callers()
     f_new = one_way_force(d_new, rate, p, dmax, unloading, inv_vs)
     w = 0.5 * (f_old + f_new) * (d_new - d_old)
     out_old = d_old > p[L]
@@ -376,7 +431,7 @@ def one_way_common(d_new, rate, p, d_old, f_old, dmax, unloading, inv_vs):
     return f_new, w, wb, rare
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def member_rare(d_new, rate, p, d_old, f_old, dmax, zc, zt, unloading, two_way, inv_vs, f_new, w):
     """The exact work [J] of a step `one_way_common` or `two_way_common` flagged rare, and its part beyond L.
 
@@ -409,7 +464,7 @@ def member_rare(d_new, rate, p, d_old, f_old, dmax, zc, zt, unloading, two_way, 
     return w, _beyond_share(d_old, d_new, f_old, f_new, w, f_edge, p[L])
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@compiled_only
 def member_step(d_new, p, d_old, f_old, dmax_old, zc_old, zt_old, unloading, two_way, inv_vs, inv_dt):
     """One member stepped from its state before the step to the deformation d_new: the whole step.
 
@@ -418,6 +473,8 @@ def member_step(d_new, p, d_old, f_old, dmax_old, zc_old, zt_old, unloading, two
     Returns (force [N], zc, zt [m], work, beyond-L work [J], rare); a one-way member's sets come back
     as they were given.
     """
+    if _COMPILED:
+        inline_into_callers()
     rate = (d_new - d_old) * inv_dt
     if p[TWO] > 0.0:
         force, zc, zt, dw, dwb, rare = two_way_common(d_new, p, d_old, f_old, zc_old, zt_old, two_way)
@@ -430,7 +487,7 @@ def member_step(d_new, p, d_old, f_old, dmax_old, zc_old, zt_old, unloading, two
     return force, zc, zt, dw, dwb, rare
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def zone(d, p):
     """Load zone of a deformation: 0 open, 1 elastic, 2 peak-to-steady, 3 steady, 4 beyond L."""
     if p[TWO] > 0.0:
@@ -446,7 +503,7 @@ def zone(d, p):
     return 4
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
 def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, inv_vs, dt, n_steps,
                record_every, t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec, wb_rec, z_rec, b_rec,
                scalars, M, v_min, v_end):
@@ -500,8 +557,8 @@ def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_w
     closure_max = 0.0
     diverged_t = np.nan
     recording = t_rec.shape[0] > 0
-    if recording:
-        _record(0, 0.0, x, v, acc, S, rear, front, P, t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec,
+    if recording:  # row 0 as an int64, not the literal 0: one compiled _record, not two
+        _record(np.int64(0), 0.0, x, v, acc, S, rear, front, P, t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec,
                 wb_rec, z_rec, b_rec)
     countdown = record_every
     for step in range(1, n_steps + 1):
@@ -519,7 +576,8 @@ def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_w
             d_old = S[j, SD]
             f_old = S[j, SF]
             dmax_old = S[j, SDMAX]
-            # one call site: member_step is inlined, both laws with it
+            # one call site, member_step inlined with both laws (a call site for each kind, where LLVM
+            # can drop the other kind's law, ran no faster: benchmarks/kernel_ab.py, 0.99-1.00)
             force, zcj, ztj, dw, dwb, rare = member_step(d_new, p, d_old, f_old, dmax_old, S[j, SZC], S[j, SZT],
                                                          unloading, two_way, inv_vs, inv_dt)
             # a one-way member has no sets to write, nor a reach other than its largest deformation
@@ -580,7 +638,7 @@ def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_w
         M[j, WORK_BEYOND_END] = S[j, SWB]
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def _closure(v, inv_mass, S, e0, contact, M, closure_max):
     """Fold the energy ledger and the least work of each member into the summary; returns closure_max.
 
@@ -602,7 +660,7 @@ def _closure(v, inv_mass, S, e0, contact, M, closure_max):
     return err if not err <= closure_max else closure_max
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def _record(row, t, x, v, acc, S, rear, front, P, t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec, wb_rec,
             z_rec, b_rec):
     """Write one history row (x, v, acc may carry a barrier slot past the free masses)."""

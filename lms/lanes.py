@@ -17,13 +17,10 @@ its last design, whose results are dropped.
 """
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
-from numba import config, njit, prange, types
-from numba.extending import intrinsic
+from numba import config, njit, prange
 
-from .kernel import member_step
+from .kernel import function_attributes, inline_into_callers, member_step
 from . import layout
 from .layout import (
     G, N_PARAMS, ELASTIC, PAPER_SIGN, PRANDTL, PEAK_G, PEAK_T, STOP_T, KE_END, CLOSURE_MAX, DIVERGED_T,
@@ -43,7 +40,12 @@ C, DP, DS, L, FP, FS, K, FB, KB, KUB, TWO, STACK, Z2S, KS, YB, INVK = (
                            layout.INVK))
 
 
-@njit(cache=True, error_model="numpy")
+# `lms.kernel.compiled_only`, written out here so that benchmarks/lanes_ab.py can build a copy of this
+# file uncached: what only compiled code calls gets no Python or C entry point
+compiled_only = njit(cache=True, error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True)
+
+
+@compiled_only
 def _env(d, dp, ds, l, fp, fs, k, fb, kb, z2s):
     """`lms.kernel.envelope` as selects [N]."""
     a = fb + kb * (d - l)
@@ -53,7 +55,7 @@ def _env(d, dp, ds, l, fp, fs, k, fb, kb, z2s):
     return 0.0 if d <= 0.0 else a
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def _bottom(d, ks, l):
     """`lms.kernel._bottom_force` as selects [N]."""
     excess = abs(d) - l
@@ -61,7 +63,7 @@ def _bottom(d, ks, l):
     return 0.0 if excess <= 0.0 else f
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def _g(d, k, l, kub):
     """`lms.kernel._elastic_force` [N]."""
     a = abs(d)
@@ -69,7 +71,7 @@ def _g(d, k, l, kub):
     return g if d >= 0.0 else -g
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def _h(d, k, l, kub):
     """`lms.kernel._elastic_energy` [J]."""
     a = abs(d)
@@ -94,7 +96,7 @@ PEAK_, PEAKT_, STOPT_, CLOS_, DIVT_, VPREV_, E0_, CONT_, TOT_, BAD_, ALIVE_ = (n
 N_LANE_ROWS = 11
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
 def _aligned(n):
     """n zeros starting on a 64-byte boundary, so that a row's vectors of 8 doubles never straddle two
     cache lines (numba's allocations were 32-byte aligned here: a block ran 10-15 % slower on such rows)."""
@@ -103,27 +105,16 @@ def _aligned(n):
     return raw[skip:skip + n]
 
 
-@intrinsic
-def _wide_vectors(typingctx):
-    """Let LLVM vectorise the calling function's loops 512 bits wide where the CPU has AVX-512.
-
-    LLVM's tuning for recent Intel server cores keeps vectors at 256 bits unless a function asks for
-    more (clang's -mprefer-vector-width=512). The block asks: 8 designs a vector instead of 4, the same
-    IEEE operations, so the same numbers; on this project's machine (a Xeon of the Sapphire/Emerald
-    Rapids kind) a block ran 1.4x faster a design-step for it (benchmarks/lanes_ab.py, README's Speed
-    section). On a CPU without AVX-512 the vectors stay at 256 bits; on all, the calling function is
-    kept out of its callers (noinline). Should llvmlite refuse the attribute, the block compiles
-    without it, with a warning.
-    """
-    def codegen(context, builder, signature, args):
-        try:
-            # a string attribute is LLVM's own vocabulary; llvmlite's set only takes the keyword ones
-            set.add(builder.function.attributes, '"prefer-vector-width"="512"')
-            builder.function.attributes.add("noinline")  # inlined, the caller's preference would win
-        except Exception as error:  # an llvmlite that changed its attribute sets: lose the speed, not the batch
-            warnings.warn(f"lms.lanes: compiling the batch kernel without 512-bit vectors ({error})", stacklevel=1)
-        return context.get_dummy_value()
-    return types.none(), codegen
+# Lets LLVM vectorise the calling function's loops 512 bits wide where the CPU has AVX-512. LLVM's
+# tuning for recent Intel server cores keeps vectors at 256 bits unless a function asks for more
+# (clang's -mprefer-vector-width=512). The block and the lane laws inlined into it ask (each law's
+# loops are vectorised in its own module before LLVM inlines it): 8 designs a vector instead of 4, the
+# same IEEE operations, so the same numbers; on this project's machine (a Xeon of the Sapphire/Emerald
+# Rapids kind) a block ran 1.4x faster a design-step for it (benchmarks/lanes_ab.py, README's Speed
+# section). On a CPU without AVX-512 the vectors stay at 256 bits.
+_wide_vectors = function_attributes('"prefer-vector-width"="512"', lost="the batch kernel on 256-bit vectors")
+# Keeps the block out of its caller, whose preference would win there.
+_kept_out_of_callers = function_attributes("noinline", lost="the batch kernel inlined into its thread loop")
 
 
 # numba's JIT switched off (NUMBA_DISABLE_JIT, for debugging) runs the block as Python, where an
@@ -131,12 +122,13 @@ def _wide_vectors(typingctx):
 _COMPILED = not config.DISABLE_JIT
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, inv_vs, dt, n_steps, record_every,
            lo, keep, acc_out, scalars, M, v_min, v_end):
     """Step the designs lo .. lo + LANES - 1 of the batch (see `run_lanes`)."""
     if _COMPILED:
         _wide_vectors()
+        _kept_out_of_callers()
     n_designs, nm = P.shape[0], P.shape[1]
     nf = inv_mass.shape[1]
     W = _U
@@ -184,7 +176,7 @@ def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, 
     n_alive = LANES
     kept = keep.shape[0] > 0
     if kept:
-        _record(0, MS, LS, lo, n_designs, keep, acc_out)
+        _record(np.int64(0), MS, LS, lo, n_designs, keep, acc_out)  # an int64: one compiled _record
     vb = np.uint64(body * N_MASS_ROWS * LANES) + V_ * W
     ab = np.uint64(body * N_MASS_ROWS * LANES) + A_ * W
     countdown = record_every
@@ -251,7 +243,7 @@ def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, 
             _emit(k, lo, n_designs, MS, ST, LS, nf, nm, two, scalars, M, v_min, v_end)
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def _rare_lanes(Q, ST, MS, j, r, fr, unloading, two_way, inv_vs, inv_dt, t):
     """Step member j again in each lane its vector loop flagged rare, with `lms.kernel.member_step`."""
     W = _U
@@ -283,7 +275,7 @@ def _rare_lanes(Q, ST, MS, j, r, fr, unloading, two_way, inv_vs, inv_dt, t):
                 ST[s + CONS_ * W + k] = t
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def _closure(MS, ST, LS, nf, nm):
     """Fold every lane's energy ledger and least work, as `lms.kernel._closure` does."""
     W = _U
@@ -312,14 +304,16 @@ def _closure(MS, ST, LS, nf, nm):
         LS[CLOS_ * W + k] = np.inf if LS[BAD_ * W + k] != 0.0 else folded
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@compiled_only
 def _bases(j, r, fr):
     """Where member j's parameters and rows start, and the positions of its rear and front masses."""
+    if _COMPILED:
+        inline_into_callers()
     return (np.uint64(j * N_PARAMS * LANES), np.uint64(j * N_ROWS * LANES),
             np.uint64(r * N_MASS_ROWS * LANES) + X_ * _U, np.uint64(fr * N_MASS_ROWS * LANES) + X_ * _U)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@compiled_only
 def _book(ST, s, k, d0, f0, dm0, d1, force, work, beyond, rare, two, reach):
     """Commit a member's step in lane k; 1 if it is rare, else 0.
 
@@ -327,6 +321,8 @@ def _book(ST, s, k, d0, f0, dm0, d1, force, work, beyond, rare, two, reach):
     the new state, adds the step's work and folds the reach.
     two : the member is two-way (a one-way member's reach is its largest deformation, kept in DMAX_).
     """
+    if _COMPILED:
+        inline_into_callers()
     W = _U
     # every new value computed before the selects: a select between loaded and computed values keeps
     # the rows contiguous (a sum inside a select's arm had made LLVM scatter the store)
@@ -348,9 +344,12 @@ def _book(ST, s, k, d0, f0, dm0, d1, force, work, beyond, rare, two, reach):
     return 1 if rare else 0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@compiled_only
 def _one_way_lanes(Q, ST, MS, j, r, fr, unloading, inv_vs, inv_dt):
     """`lms.kernel.one_way_common` of member j in every lane: its new state, work, beyond-L work, rare."""
+    if _COMPILED:
+        inline_into_callers()
+        _wide_vectors()
     W = _U
     q, s, xr, xf = _bases(j, r, fr)
     elastic = unloading == ELASTIC
@@ -386,14 +385,17 @@ def _one_way_lanes(Q, ST, MS, j, r, fr, unloading, inv_vs, inv_dt):
         out_old = d0 > l
         out_new = d1 > l
         rare = ((f0 == 0.0) != (force == 0.0)) or (out_old != out_new) or (stack and (out_old or out_new))
-        n_rare += _book(ST, s, k, d0, f0, dm0, d1, force, work, work if (out_old and out_new) else 0.0, rare, False,
-                        d1)
+        n_rare += _book(ST, s, k, d0, f0, dm0, d1, force, work, work if (out_old and out_new) else 0.0, rare,
+                        np.bool_(False), d1)
     return n_rare
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@compiled_only
 def _prandtl_lanes(Q, ST, MS, j, r, fr):
     """`lms.kernel.prandtl_step` and the beyond-L split of member j in every lane."""
+    if _COMPILED:
+        inline_into_callers()
+        _wide_vectors()
     W = _U
     q, s, xr, xf = _bases(j, r, fr)
     n_rare = 0
@@ -436,13 +438,16 @@ def _prandtl_lanes(Q, ST, MS, j, r, fr):
         ST[s + ZC_ * W + k] = z_new if (yielded and compressive and not rare) else z_c
         ST[s + ZT_ * W + k] = z_new if (yielded and tensile and not rare) else z_t
         n_rare += _book(ST, s, k, d0, f0, dm0, d1, force, work, work if (out_old and out_new and same_side) else 0.0,
-                        rare, True, abs(d1))
+                        rare, np.bool_(True), abs(d1))
     return n_rare
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@compiled_only
 def _clipped_lanes(Q, ST, MS, j, r, fr):
     """The common part of `lms.kernel.clipped_step` and the beyond-L split of member j in every lane."""
+    if _COMPILED:
+        inline_into_callers()
+        _wide_vectors()
     W = _U
     q, s, xr, xf = _bases(j, r, fr)
     n_rare = 0
@@ -467,11 +472,11 @@ def _clipped_lanes(Q, ST, MS, j, r, fr):
         same_side = d0 * d1 > 0.0
         rare = (not (lower < trial < upper)) or (out_old != out_new) or (out_old and out_new and not same_side)
         n_rare += _book(ST, s, k, d0, f0, dm0, d1, force, work, work if (out_old and out_new and same_side) else 0.0,
-                        rare, True, abs(d1))
+                        rare, np.bool_(True), abs(d1))
     return n_rare
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def _emit(k, lo, n_designs, MS, ST, LS, nf, nm, two, scalars, M, v_min, v_end):
     """Write lane k's summary into the batch's outputs (nothing for a lane that only fills a block)."""
     W = _U
@@ -501,7 +506,7 @@ def _emit(k, lo, n_designs, MS, ST, LS, nf, nm, two, scalars, M, v_min, v_end):
         M[i_design, j, WORK_MIN] = ST[s + WMIN_ * W + k]
 
 
-@njit(cache=True, error_model="numpy")
+@compiled_only
 def _record(row, MS, LS, lo, n_designs, keep, acc_out):
     """Write one history row: the kept accelerations of every live lane."""
     W = _U
@@ -512,7 +517,7 @@ def _record(row, MS, LS, lo, n_designs, keep, acc_out):
                 acc_out[i_design, row, c] = MS[np.uint64(keep[c] * N_MASS_ROWS * LANES) + A_ * W + k]
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
+@njit(cache=True, error_model="numpy", parallel=True, no_cfunc_wrapper=True)
 def run_lanes(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, inv_vs, dt, n_steps,
               record_every, keep, acc_out, scalars, M, v_min, v_end):
     """Many designs of one topology, `LANES` at a time on each thread: `lms.kernel.run_single` for each.

@@ -35,7 +35,7 @@ def test_lanes_ab_compares_two_builds_bit_for_bit(tmp_path):
     # build A from another version of the file: here one that asks LLVM for no wide vectors
     other = tmp_path / "lanes_narrow.py"
     source = (ROOT / "lms" / "lanes.py").read_text()
-    assert source.count("        _wide_vectors()\n") == 1
+    assert source.count("        _wide_vectors()\n") == 4  # the block and its three lane laws
     other.write_text(source.replace("        _wide_vectors()\n", "        pass\n"))
     out = _run("benchmarks/lanes_ab.py", "--source-a", str(other), "--lanes-a", "24", "--lanes-b", "24",
                "--designs", "30", "--rounds", "1")

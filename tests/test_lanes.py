@@ -207,20 +207,27 @@ def _attributes_of(ir, name_part):
     return define.rsplit(")", 1)[1] + " ".join(groups.get(g, "") for g in re.findall(r"#\d+", define.rsplit(")", 1)[1]))
 
 
-def test_wide_vectors_marks_its_caller_for_512_bit_vectors():
+def test_the_attribute_intrinsics_mark_their_caller():
     from numba import njit
 
     def wide_axpy(a, b):
         lanes._wide_vectors()
+        lanes._kept_out_of_callers()
         for i in range(a.shape[0]):
             a[i] = 2.0 * a[i] + b[i]
 
-    wide = njit(wide_axpy)
-    x = np.ones(64)
-    wide(x, x.copy())
-    assert np.array_equal(x, np.full(64, 3.0))
-    attributes = _attributes_of("\n".join(wide.inspect_llvm().values()), "wide_axpy")
-    assert '"prefer-vector-width"="512"' in attributes and "noinline" in attributes
+    def plain_axpy(a, b):
+        for i in range(a.shape[0]):
+            a[i] = 2.0 * a[i] + b[i]
+
+    for function in (wide_axpy, plain_axpy):
+        compiled = njit(function)
+        x = np.ones(64)
+        compiled(x, x.copy())
+        assert np.array_equal(x, np.full(64, 3.0))
+        attributes = _attributes_of("\n".join(compiled.inspect_llvm().values()), function.__name__)
+        marked = function is wide_axpy
+        assert ('"prefer-vector-width"="512"' in attributes) == marked and ("noinline" in attributes) == marked
 
 
 def test_the_block_runs_on_512_bit_vectors_on_avx512_and_only_with_the_attribute(tmp_path):
@@ -236,6 +243,7 @@ def test_the_block_runs_on_512_bit_vectors_on_avx512_and_only_with_the_attribute
     spec.loader.exec_module(lanes_ab)
     source = Path(lanes.__file__).read_text()
     narrow_file = tmp_path / "lanes_without_wide_vectors.py"
+    assert source.count("        _wide_vectors()\n") == 4  # the block and its three lane laws
     narrow_file.write_text(source.replace("        _wide_vectors()\n", "        pass\n"))
     options = lms.Options(t_end_s=0.001)
     inputs = arrays(random_designs(3, 5), options)
