@@ -54,7 +54,7 @@ def main():
     print(f"python startup alone:                  {python:6.2f} s")
     print(f"import lms (fresh process):            {statistics.median(imports):6.2f} s   (target <= 0.5 s)")
     print(f"first lms run, empty compile cache:    {statistics.median(firsts):6.2f} s   (target <= 10 s; "
-          f"each of {args.repeats}: {', '.join(f'{t:.1f}' for t in firsts)} s)")
+          f"each of {args.repeats}: {', '.join(f'{t:.2f}' for t in firsts)} s)")
     print(f"second lms run, cache loaded:          {statistics.median(seconds):6.2f} s")
     print(f"first batch (its kernel compiles):     {statistics.median(batches):6.2f} s")
 

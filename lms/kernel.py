@@ -56,8 +56,8 @@ SD, SF, SDMAX, SZC, SZT, SW, SWB = range(7)
 # For what only compiled code calls: numba then builds no Python or C entry point for it, which was
 # about 2 s of the first run's 10 (numba's compile events, one process each: README, First run). Such a
 # function must not be called from Python: numba has no wrapper to call and the interpreter crashes
-# (tests/test_compile.py checks that no code of the project does). `params`, `envelope`,
-# `one_way_force` and `run_single` keep their Python entry point: tests and `lms.plots` call them.
+# (tests/test_compile.py checks that no code of the project does). `run_single` (`lms.simulate`
+# calls it), `params`, `envelope` and `one_way_force` (tests and `lms.plots` do) keep theirs.
 compiled_only = njit(cache=True, error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True)
 
 
@@ -71,12 +71,15 @@ def function_attributes(*attributes, lost):
     @intrinsic
     def mark(typingctx):
         def codegen(context, builder, signature, args):
+            marks = builder.function.attributes
             try:
                 for attribute in attributes:
+                    if attribute == "alwaysinline" and ("noinline" in marks or "optnone" in marks):
+                        continue  # a debug build (NUMBA_DEBUGINFO, ...) keeps its calls: LLVM rejects both
                     if attribute.startswith('"'):  # llvmlite's add() takes only the keyword ones
-                        set.add(builder.function.attributes, attribute)
+                        set.add(marks, attribute)
                     else:
-                        builder.function.attributes.add(attribute)
+                        marks.add(attribute)
             except Exception as error:  # an llvmlite that changed its attribute sets: lose the speed, not the run
                 warnings.warn(f"lms: {lost} ({error})", stacklevel=1)
             return context.get_dummy_value()
@@ -86,9 +89,11 @@ def function_attributes(*attributes, lost):
 
 # Has LLVM inline the calling function wherever it is called. The per-step member code is inlined
 # into the step loops this way, not by numba's own `inline="always"`, which copies and types the
-# callee's IR again at every call site: that was 0.5-0.8 s of a first run's compile and 3-4 s of a
-# first batch's (`benchmarks/cold_start.py`), for code as fast (`benchmarks/kernel_ab.py`,
-# `benchmarks/lanes_ab.py`) and the same numbers.
+# callee's IR again at every call site: that was about 0.5 s of a first `simulate`'s compile and 3-4 s
+# of a first batch's (scratch timings, alternated: README, First run), for code as fast
+# (`benchmarks/kernel_ab.py`, `benchmarks/lanes_ab.py`) and the same numbers. Not numba's
+# `forceinline` option: the functions compiled for the one that has it inherit it, and `member_rare`
+# (the rare steps) would be inlined into the step loop too.
 inline_into_callers = function_attributes("alwaysinline", lost="the member laws stay calls in the step loops")
 
 
@@ -577,7 +582,7 @@ def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_w
             f_old = S[j, SF]
             dmax_old = S[j, SDMAX]
             # one call site, member_step inlined with both laws (a call site for each kind, where LLVM
-            # can drop the other kind's law, ran no faster: benchmarks/kernel_ab.py, 0.99-1.00)
+            # can drop the other kind's law, ran no faster once LLVM inlines: kernel_ab.py, 0.99-1.00)
             force, zcj, ztj, dw, dwb, rare = member_step(d_new, p, d_old, f_old, dmax_old, S[j, SZC], S[j, SZT],
                                                          unloading, two_way, inv_vs, inv_dt)
             # a one-way member has no sets to write, nor a reach other than its largest deformation

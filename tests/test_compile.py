@@ -5,7 +5,7 @@ LLVM (`lms.kernel.inline_into_callers`), not by numba; each kernel function comp
 specialisation; what only compiled code calls gets no Python entry point (`compiled_only`), so no
 Python code may call it. The kernels are built here from their sources with numba's disk cache off
 (as benchmarks/kernel_ab.py and benchmarks/lanes_ab.py build them), so that their LLVM IR is at hand
-and nothing comes from a cache.
+and they come from no cache (the lanes' build calls the package's `member_step`, cached or not).
 """
 import importlib.util
 import re
@@ -65,7 +65,11 @@ def calls_in(dispatcher, name):
     """Names of the functions the LLVM function `name` of a compiled dispatcher calls."""
     ir = "\n".join(dispatcher.inspect_llvm().values())
     body = re.search(rf"^define (?![^\n]*cpython)[^\n]*{mangled(name)}[^\n]*\{{(.*?)^\}}", ir, flags=re.S | re.M)
-    return set(re.findall(r"call [^@\n]*@([\w.$]+)", body.group(1)))
+    assert body, f"no LLVM function of {name} found (has numba's name mangling changed?)"
+    calls = set(re.findall(r"call [^@\n]*@([\w.$]+)", body.group(1)))
+    # the pattern finds calls: each allocates through numba's runtime, which no LLVM can inline
+    assert any(c.startswith("NRT_") for c in calls), calls
+    return calls
 
 
 def mangled(name):
@@ -85,10 +89,9 @@ def test_the_member_laws_are_inlined_into_the_step_loop_by_their_attribute(inlin
     for record in (True, False):  # the same numbers, history included
         assert all(np.array_equal(a, b, equal_nan=True) for a, b in zip(run(inlined, record), run(plain, record)))
     calls = calls_in(inlined.run_single, "run_single")
-    assert called(["member_rare", "_record"], calls) == ["member_rare", "_record"], calls  # the pattern finds calls
     assert called(INLINED, calls) == [], calls
-    if not called(INLINED, calls_in(plain.run_single, "run_single")):
-        pytest.skip("LLVM inlines the member laws on this machine without being asked")
+    if not called(INLINED, calls_in(plain.run_single, "run_single")):  # what the attribute is for
+        pytest.skip("LLVM inlines the member laws here unasked: the attribute's need is not shown")
 
 
 def test_the_lane_laws_are_inlined_into_the_block():
@@ -110,7 +113,6 @@ def test_the_lane_laws_are_inlined_into_the_block():
                          layout.TWO_WAY_CODES[options.two_way], 1.0 / options.sign_velocity_mps, options.dt_s,
                          options.n_steps, options.record_every, keep, acc, *out)
     calls = calls_in(module._block, "_block")
-    assert called(["_rare_lanes", "_closure"], calls) == ["_rare_lanes", "_closure"], calls
     assert called(INLINED_LANES, calls) == [], calls
     once(module)
 
@@ -140,6 +142,7 @@ def test_no_python_code_calls_a_function_built_without_a_python_entry_point():
     for path in [*ROOT.glob("lms/*.py"), *ROOT.glob("tests/*.py"), *ROOT.glob("benchmarks/*.py"),
                  *ROOT.glob("pipelines/*.py"), *ROOT.glob("notebooks/*.ipynb")]:
         text = path.read_text()
-        callers += [(path.name, name) for name in internal
-                    if re.search(rf"\b(kernel|lanes|module|m)\.{name}\(", text)]
+        own = path.parent.name == "lms" and path.name in ("kernel.py", "lanes.py")  # compiled code calls them
+        callers += [(path.name, name) for name in internal if re.search(rf"\.{name}\(", text)
+                    or (not own and re.search(rf"^\s*from [\w.]+ import [^\n]*\b{name}\b", text, flags=re.M))]
     assert not callers, callers
