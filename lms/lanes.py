@@ -18,9 +18,11 @@ its last design, whose results are dropped.
 from __future__ import annotations
 
 import numpy as np
-from numba import config, njit, prange
+from numba import njit, prange
 
-from .kernel import function_attributes, inline_into_callers, member_step
+# _COMPILED: numba's JIT is on (under NUMBA_DISABLE_JIT the block runs as Python, where an intrinsic
+# cannot be called)
+from .kernel import _COMPILED, function_attributes, inline_into_callers, member_step
 from . import layout
 from .layout import (
     G, N_PARAMS, ELASTIC, PAPER_SIGN, PRANDTL, PEAK_G, PEAK_T, STOP_T, KE_END, CLOSURE_MAX, DIVERGED_T,
@@ -116,10 +118,6 @@ _wide_vectors = function_attributes('"prefer-vector-width"="512"', lost="the bat
 # Keeps the block out of its caller, whose preference would win there.
 _kept_out_of_callers = function_attributes("noinline", lost="the batch kernel inlined into its thread loop")
 
-
-# numba's JIT switched off (NUMBA_DISABLE_JIT, for debugging) runs the block as Python, where an
-# intrinsic cannot be called
-_COMPILED = not config.DISABLE_JIT
 
 
 @compiled_only
