@@ -9,6 +9,7 @@ and its floats are rounded to 12 significant digits (`lms.jsonout`).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
 import re
@@ -40,18 +41,29 @@ each violation is measured past its limit, over the limit, and counts at most 10
 # lms.fit's objective and default budget, told here so that `lms --help` needs neither pandas nor scipy
 # (a test holds them equal to lms.fit's)
 FIT_OBJECTIVE = """objective J (lower is better), over the window of evaluation (0 to --t-end):
-  e_c = RMS(simulated_c - measured_c) / max|measured_c| of the body and engine decelerations,
-        both CFC 60 (body: mean of the left and right rear-seat crossmembers X; engine: top of
-        engine X; the simulated ones preceded by 20 ms of zeros before first contact)
-  J = 0.8 e_body + 0.2 e_engine                              every member inside itself
-  J = 101 + 10 * sum(violations) + 0.8 e_body + 0.2 e_engine  a member breaks its limits
+  e_body, e_engine = RMS(simulated - measured) / max|measured| of the CFC 60 decelerations
+        (body: mean of the rear-seat crossmembers X, or the --pulse file; engine: top of engine X)
+  e_dv = |dV_sim - dV_meas| / V0 and e_rebound = |rebound_sim - rebound_meas| / V0 (body pulse)
+  e_crush = |C_sim - C_meas| / C_meas, C the body's largest displacement (dynamic crush)
+  e_residual = |R_sim - R_meas| / R_meas, R_meas the test's residual crush (average of the EV5's
+        damage profile DPD1-6), R_sim the body's displacement when it leaves the structure
+  --objective whole (default): J = (1.0 e_body + 0.25 e_engine + 0.5 e_dv + 1.0 e_crush
+        + 1.0 e_rebound + 0.5 e_residual) / (sum of the weights of the terms the test measures)
+  --objective pulses (the fit before physical bounds): J = 0.8 e_body + 0.2 e_engine
+  a member breaks its limits: J = 101 + 10 * sum(violations) + the above
 constraints: every member's |d|max / L <= 1, work beyond the crush lengths <= 1 % of E0 (each
   violation past its limit over the limit, at most 100)
-fitted: the members' lambda (as shares summing to 1), gamma in [0.25, 4], the crush lengths in
-  [0.05, 1.5] m; masses: the test mass split 75/17/7/1 % (body/engine/suspension/bumper, the
-  paper's Table 3: 750/170/70/10 of 1000 kg); V0: the test's impact speed"""
-FIT_POPSIZE = 8
-FIT_MAXITER = 150
+fitted: the members' lambda (as shares summing to 1), gamma, the crush lengths and the crush
+  members' p within the --bounds file (default data/fit/bounds.csv, physical: lengths
+  0.05-1.0 m, mounts 0.01-0.10 m, p 0.02-0.20, no chain of members from the barrier to the body
+  longer than the test's front-to-firewall distance, nor to the engine than its room ahead of
+  the engine; 'legacy': the fit before them, lengths 0.05-1.5 m, p as the start design's);
+  masses: the test mass split by the --topology's own mass shares; V0: the test's impact speed;
+  unloading elastic unless --unloading says otherwise.
+  The fit before physical bounds: --topology paper --bounds legacy --objective pulses
+  --unloading rigid"""
+FIT_POPSIZE = 6
+FIT_MAXITER = 450
 
 
 class CliError(Exception):
@@ -136,10 +148,15 @@ SEARCH_NUMBERS = {
 }
 FIT_NUMBERS = {
     "t_end": ("--t-end", float, _design.positive, "[s]"),
-    "popsize": ("--popsize", int, _integer_at_least(1), ""),
-    "maxiter": ("--maxiter", int, _integer_at_least(1), ""),
+    # a generation is popsize x parameters designs held in memory at once: a bound before any work
+    "popsize": ("--popsize", int, _integer_between(1, 1000), ""),
+    "maxiter": ("--maxiter", int, _integer_between(1, 100_000), ""),
     "seed": ("--seed", int, _integer_at_least(0), ""),
+    "mass": ("--mass", float, _design.positive, "[kg]"),
+    "speed": ("--speed", float, _design.positive, "[km/h]"),
 }
+PREDICT_NUMBERS = {"t_end": ("--t-end", float, _design.positive, "[s]")}
+MAX_PREDICT_SPEEDS = 1000
 MAX_SWEEP_DESIGNS = 100_000_000  # their samples alone fill gigabytes beyond this
 SWEEP_NUMBERS = {
     "n": ("--n", int, _integer_between(1, MAX_SWEEP_DESIGNS), ""),
@@ -268,11 +285,28 @@ def build_parser():
                     "that the simulated body and engine pulses match the measured ones; prints the fitted "
                     "parameters, the ISO 18571 ratings and the pulse metrics measured beside simulated.",
         epilog=FIT_OBJECTIVE)
-    fit.add_argument("--test", required=True, metavar="FOLDER", help="folder of an NHTSA test (EV5 header and channels)")
+    source = fit.add_mutually_exclusive_group(required=True)
+    source.add_argument("--test", metavar="FOLDER", help="folder of an NHTSA test (EV5 header and channels)")
+    source.add_argument("--pulse", metavar="FILE", help="a body pulse file instead: NHTSA tsv or CSV, time [s] and "
+                                                       "X acceleration, with or without a header line (needs --mass "
+                                                       "and --speed)")
+    fit.add_argument("--mass", metavar="KG", help="test mass of a --pulse fit [kg]")
+    fit.add_argument("--speed", metavar="KMH", help="impact speed of a --pulse fit [km/h]")
+    fit.add_argument("--channel-units", metavar="{g,m/s2}", help="units of the --pulse file's values (default: from "
+                                                                "its header, else inferred from its velocity change)")
+    fit.add_argument("--topology", default="fwd-transverse", metavar="NAME|FOLDER",
+                     help="start car: fwd-transverse (default: front-wheel drive, transverse engine, six members), "
+                          "paper (the paper's four masses and eight members, a rear-wheel-drive drive-line) or a "
+                          "dataset folder")
+    fit.add_argument("--bounds", default="physical", metavar="FILE|physical|legacy",
+                     help="bounds CSV of the fitted parameters (default: data/fit/bounds.csv)")
+    fit.add_argument("--objective", default="whole", metavar="{whole,pulses}",
+                     help="whole: pulses, delta-V, crush, rebound, residual crush; pulses: the pulses alone")
     fit.add_argument("--members", help="comma-separated members whose λ is fitted (default: all)")
     fit.add_argument("--lengths", help="comma-separated members whose crush length is fitted (default: all; "
                                        "'none' for none)")
-    fit.add_argument("--unloading", metavar=_choices(UNLOADING), default=defaults.unloading, help="unloading law of the one-way members")
+    fit.add_argument("--unloading", metavar=_choices(UNLOADING), default="elastic",
+                     help="unloading law of the one-way members (default elastic: a crushed member springs back)")
     fit.add_argument("--bottoming", metavar=_choices(BOTTOMING), default=defaults.bottoming, help="law beyond the crush length L")
     fit.add_argument("--two-way", metavar=_choices(TWO_WAY), default=defaults.two_way, help="law of the two-way mounts")
     fit.add_argument("--t-end", default=defaults.t_end_s, metavar="S",
@@ -283,11 +317,31 @@ def build_parser():
     fit.add_argument("--out", metavar="FOLDER", help="write the fitted dataset (mode 'fitted'), fit.json, pulses.csv "
                                                      "and overlay.png")
     fit.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    predict = commands.add_parser(
+        "predict", help="run a (fitted) car at other impact speeds, its members unchanged",
+        description="Predictions of a car at other impact speeds: every member's tuned force kept (γ rescaled by "
+                    "(V_fit / V)^2), the body pulse CFC 60 filtered as a test's; one row per speed: peak, time of "
+                    "peak, delta-V, dynamic crush, rebound, restitution, separation crush, the most crushed member; "
+                    "then the largest step between adjacent speeds.")
+    predict.add_argument("--dataset", required=True, metavar="FOLDER",
+                         help="dataset folder, e.g. the --out of lms fit (its fit.json gives the laws)")
+    predict.add_argument("--mode", help="mode of the dataset (default: fitted if it has one, else its first)")
+    predict.add_argument("--speeds", default="30:70:1", metavar="LOW:HIGH:STEP|V1,V2,...",
+                         help="impact speeds [km/h] (default 30:70:1)")
+    predict.add_argument("--t-end", metavar="S", help="crash duration [s] (default: the fit's)")
+    predict.add_argument("--bottoming", metavar=_choices(BOTTOMING),
+                         help="law beyond the crush length L (default: the fit's); hold: a member past its length "
+                              "goes on crushing at its steady force")
+    predict.add_argument("--out", metavar="FILE.csv", help="write the table as CSV")
+    predict.add_argument("--figure", metavar="FILE.png", help="write the prediction figure")
+    predict.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     view = commands.add_parser("view", help="open a Rerun recording in the Rerun viewer")
     view.add_argument("recording", metavar="FILE.rrd")
     view.add_argument("--web", action="store_true", help="serve the web viewer to a browser instead of a native window")
     view.add_argument("--bind", default="127.0.0.1", metavar="ADDRESS",
-                      help="address the web viewer listens on (0.0.0.0: every interface)")
+                      help="address the viewer's servers listen on (default 127.0.0.1; 0.0.0.0: every interface)")
+    view.add_argument("--port", type=int, metavar="N", help="port of the viewer's gRPC server (default: a free one)")
+    view.add_argument("--web-port", type=int, metavar="N", help="port of the web viewer's page (default: a free one)")
     return parser
 
 
@@ -295,7 +349,8 @@ def main(argv=None):
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return {"view": _view, "search": _search, "run": _run, "sweep": _sweep, "fit": _fit}[args.command](args)
+        return {"view": _view, "search": _search, "run": _run, "sweep": _sweep, "fit": _fit,
+                "predict": _predict}[args.command](args)
     except ProblemsError as error:  # a dataset or a space file: every problem on a line of its own
         print(f"lms: error: {error}", file=sys.stderr)
     except (CliError, ValueError, KeyError, RuntimeError) as error:
@@ -484,35 +539,62 @@ def _member_list(text, option, known):
 
 def _fit(args):
     from . import fit as _fitting
-    from .crashtest import read_nhtsa
+    from .crashtest import read_nhtsa, read_pulse
     from .dataset import COLUMNS
 
     _choice(args)
     _numbers(args, FIT_NUMBERS)
+    if args.objective not in ("whole", "pulses"):
+        raise CliError(f"--objective = {args.objective}: expected one of whole, pulses")
+    if args.pulse is not None:
+        for option, value in (("--mass", args.mass), ("--speed", args.speed)):
+            if value is None:
+                raise CliError(f"{option}: expected a value with --pulse (the file states no {option[2:]})")
+        if args.channel_units not in (None, "g", "m/s2"):
+            raise CliError(f"--channel-units = {args.channel_units}: expected g or m/s2")
+    else:
+        for option, value in (("--mass", args.mass), ("--speed", args.speed), ("--channel-units", args.channel_units)):
+            if value is not None:
+                raise CliError(f"{option}: expected only with --pulse (an NHTSA test states its own)")
     _outputs([("--out", args.out, True)])
     if args.out:  # the folder may exist; none of the files to write may be a directory
         _outputs([("--out", os.path.join(args.out, name), False) for name in (*COLUMNS, *_fitting.FIT_FILES)])
     options = Options(unloading=args.unloading, bottoming=args.bottoming, two_way=args.two_way, t_end_s=args.t_end)
-    test = read_nhtsa(args.test)
+    if args.pulse is not None:
+        test = read_pulse(args.pulse, mass_kg=args.mass, speed_kmh=args.speed, units=args.channel_units)
+        channels = {"body": ("BODY X",)}
+    else:
+        test = read_nhtsa(args.test)
+        channels = None
     last = float(test.data.index[-1]) if len(test.data) else 0.0
     if args.t_end > last:
         raise CliError(f"--t-end = {args.t_end:g}: expected at most the test's last sample, {last:g} s")
-    start = _fitting.car_design(test)
+    start = _fitting.car_design(test, _fitting.start_design(args.topology))
     members = _member_list(args.members, "--members", start.member_ids)
     lengths = _member_list(args.lengths, "--lengths", start.member_ids)
-    _fitting.measured_pulses(test)  # a test without the channels is refused before the search
+    bounds = _fitting.read_fit_bounds(args.bounds, args.topology)
+    bounds.resolve(start, getattr(test, "vehicle", None))  # a bad row is refused before the search
+    _fitting.measured_pulses(test, channels)  # a test without the channels is refused before the search
+    _stage(f"searching: {args.maxiter} generations (the first compiles the batch, or loads it from the cache)")
 
     def progress(generation, best, evaluations):
         print(f"generation {generation:3d}/{args.maxiter}: best J = {best:.5f} ({evaluations} designs simulated)",
               file=sys.stderr, flush=True)
+        if generation == args.maxiter:
+            _stage("the verdict: the best car simulated again, rated (ISO/TS 18571) and measured")
 
-    found = _fitting.fit_test(test, options=options, members=members, lengths=lengths, popsize=args.popsize,
-                              maxiter=args.maxiter, seed=args.seed, progress=progress)
+    found = _fitting.fit_test(test, topology=args.topology, bounds=bounds, objective=args.objective,
+                              options=options, channels=channels, members=members, lengths=lengths,
+                              popsize=args.popsize, maxiter=args.maxiter, seed=args.seed, progress=progress)
     summary = found.summary()
     text = jsonout.dumps(summary)  # refuses non-finite numbers before anything is written
     if args.out:
         for path in _fitting.write_fit(args.out, found):
             _wrote(path)
+        laws = f"--unloading {options.unloading} --bottoming {options.bottoming} --two-way {options.two_way}"
+        _stage(f"run the fitted car: lms run --dataset {args.out} --mode fitted {laws}; at other speeds: "
+               f"lms predict --dataset {args.out}")
+    _stage(f"done in {found.elapsed_s:.1f} s")
     if args.json:
         print(text)
         return 0
@@ -520,32 +602,134 @@ def _fit(args):
     return 0
 
 
+def _stage(text):
+    print(f"lms: {text}", file=sys.stderr, flush=True)
+
+
+def _speeds(text):
+    """--speeds: 'low:high:step' or a comma-separated list [km/h]; CliError naming the option."""
+    expected = "low:high:step or a comma-separated list of speeds > 0 [km/h], at most 1000 of them"
+    try:
+        if ":" in text:
+            low, high, step = (float(v) for v in text.split(":"))
+            if not (0 < low <= high and step > 0 and (high - low) / step < MAX_PREDICT_SPEEDS):
+                raise ValueError
+            count = int(math.floor((high - low) / step + 1e-9)) + 1
+            speeds = [round(low + k * step, 9) for k in range(count)]
+        else:
+            speeds = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise CliError(f"--speeds = {text}: expected {expected}") from None
+    if not speeds or len(speeds) > MAX_PREDICT_SPEEDS or not all(math.isfinite(v) and 0 < v <= 300 for v in speeds):
+        raise CliError(f"--speeds = {text}: expected {expected} (each at most 300 km/h)")
+    return speeds
+
+
+def _predict(args):
+    import json
+
+    from . import fit as _fitting
+    from . import plots
+
+    _numbers(args, PREDICT_NUMBERS)
+    speeds = _speeds(args.speeds)
+    _outputs([("--out", args.out, False), ("--figure", args.figure, False)])
+    dataset = load_dataset(args.dataset)
+    mode = args.mode or ("fitted" if "fitted" in dataset.modes else dataset.modes[0])
+    if mode not in dataset.modes:
+        raise CliError(f"--mode = {mode}: expected one of {', '.join(dataset.modes)} (the modes of {args.dataset})")
+    design = dataset.design(mode)
+    options = _fitting.FIT_OPTIONS
+    record = os.path.join(args.dataset, "fit.json")
+    if os.path.isfile(record):  # the fit's own laws, so that the prediction runs the car it fitted
+        try:
+            with open(record, encoding="utf-8") as handle:
+                stated = json.load(handle)["options"]
+            options = Options(**{k: stated[k] for k in ("unloading", "bottoming", "two_way", "stiff_factor",
+                                                         "stack_stiffness_npm", "sign_velocity_mps", "t_end_s")})
+        except (OSError, ValueError, KeyError, TypeError) as error:
+            raise CliError(f"{record}: expected the fit.json lms fit wrote, with its options ({error})") from None
+    if args.t_end is not None:
+        options = dataclasses.replace(options, t_end_s=args.t_end)
+    if args.bottoming is not None:
+        if args.bottoming not in BOTTOMING:
+            raise CliError(f"--bottoming = {args.bottoming}: expected one of {', '.join(BOTTOMING)}")
+        options = dataclasses.replace(options, bottoming=args.bottoming)
+    _stage(f"predicting {len(speeds)} speeds, {speeds[0]:g}-{speeds[-1]:g} km/h, of {args.dataset} ({mode})")
+    table = _fitting.predict(design, speeds, options)
+    steps = _fitting.prediction_steps(table)
+    if args.out:
+        _wrote(write_atomic(args.out, lambda tmp: table.to_csv(tmp, index=False)))
+    if args.figure:
+        figure = plots.predictions_plot(table, title=f"{args.dataset} ({mode}): predictions")
+        _wrote(write_atomic(args.figure, lambda tmp: figure.savefig(tmp, format="png", dpi=120)))
+    if args.json:
+        print(jsonout.dumps({"dataset": args.dataset, "mode": mode, "options": options.to_dict(),
+                             "predictions": _fitting.records(table), "steps": steps}))
+        return 0
+    columns = ["speed_kmh", "peak_g", "peak_time_ms", "delta_v_mps", "dynamic_crush_m", "rebound_mps", "restitution",
+               "separation_crush_m", "max_crush_ratio", "most_crushed"]
+    print(table[columns].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    print("largest step between adjacent speeds: " + ", ".join(f"{k} {v:.3g}" for k, v in steps.items()))
+    return 0
+
+
 def fit_table(found):
-    """The text summary of `lms fit`: parameters, ratings, metrics, constraints."""
+    """The text summary of `lms fit`: vehicle, parameters, bounds, ratings, terms, targets, metrics, constraints."""
     c = found.comparison
-    lines = [f"lms fit: NHTSA test {found.test_number} ({found.source}); J {found.start.objective:.4f} (start) -> "
-             f"{c.objective:.4f} after {found.evaluations} designs ({found.not_run} not run) in "
-             f"{found.elapsed_s:.0f} s; window {c.window_s[0] * 1000:g}-{c.window_s[1] * 1000:g} ms",
-             f"  masses [kg]: " + ", ".join(f"{m.id} {m.mass_kg:.1f}" for m in found.design.masses)
-             + f"; V0 {found.design.v0_mps:.3f} m/s; gamma {found.design.gamma:.4f}",
-             f"  {'member':<20}{'lambda':>8}{'L [m]':>8}{'F_s [kN]':>10}{'|d|max/L':>10}"]
+    lines = [f"lms fit: test {found.test_number} ({found.source}); topology {found.settings['topology']}, objective "
+             f"{found.settings['objective']}; J {found.start.objective:.4f} (start) -> {c.objective:.4f} after "
+             f"{found.evaluations} designs ({found.not_run} not run) in {found.elapsed_s:.0f} s; window "
+             f"{c.window_s[0] * 1000:g}-{c.window_s[1] * 1000:g} ms"]
+    vehicle = found.test_info.get("vehicle")
+    if vehicle:
+        def mm(v):
+            return "–" if v is None else f"{1000 * v:.0f} mm"
+        lines.append(f"  vehicle: test mass {vehicle['test_mass_kg']} kg, curb {vehicle['curb_mass_kg']} kg, wheelbase "
+                     f"{mm(vehicle['wheelbase_m'])}, length {mm(vehicle['length_m'])}; front to engine "
+                     f"{mm(vehicle['front_to_engine_m'])}, to firewall {mm(vehicle['front_to_firewall_m'])}; residual "
+                     f"crush {', '.join(f'{1000 * v:.0f}' for v in vehicle['residual_crush_m']) or '–'} mm (average "
+                     f"{mm(vehicle['residual_crush_average_m'])}, max {mm(vehicle['residual_crush_max_m'])})")
+    lines += [f"  masses [kg]: " + ", ".join(f"{m.id} {m.mass_kg:.1f}" for m in found.design.masses)
+              + f"; V0 {found.design.v0_mps:.3f} m/s; gamma {found.design.gamma:.4f}",
+              f"  {'member':<20}{'lambda':>8}{'L [m]':>8}{'p':>7}{'F_s [kN]':>10}{'|d|max/L':>10}{'absorbed':>10}"
+              f"{'returned':>10}"]
     tuning = found.result.tuning
+    from .fit import energy_returned
+
+    returned = energy_returned(found.result)
+    absorbed = found.result.members["energy_fraction"]
     for j, m in enumerate(found.design.members):
-        lines.append(f"  {m.id:<20}{m.energy_index:8.4f}{m.crush_length_m:8.3f}{tuning.steady_force_n[j] / 1000:10.1f}"
-                     f"{found.result.max_crush_ratios[j]:10.3f}")
+        lines.append(f"  {m.id:<20}{m.energy_index:8.4f}{m.crush_length_m:8.3f}{m.p:7.3f}"
+                     f"{tuning.steady_force_n[j] / 1000:10.1f}{found.result.max_crush_ratios[j]:10.3f}"
+                     f"{100 * absorbed[m.id]:9.1f}%{100 * returned[m.id]:9.1f}%")
     lines.append(f"  beyond the crush lengths: {100 * found.result.beyond_length_energy_fraction:.2f} % of E0; "
                  + ("every member inside itself" if c.feasible else "A MEMBER BREAKS ITS LIMITS"))
+    if c.bounds is not None:
+        lines.append(f"  bounds ({found.settings['bounds']}):")
+        for b in c.bounds.itertuples():
+            low = "" if b.low != b.low or b.low is None else f"{b.low:g}"
+            lines.append(f"    {b.parameter:<15}{b.applies_to:<45}{low:>6}–{b.high:<7g} value {b.value:8.4g}"
+                         f"{'  ACTIVE' if b.active else ''}  ({b.source})")
     lines.append("  ISO 18571 (measured = reference): " + "; ".join(
         f"{mass} {r.overall:.3f} {r.grade} (corridor {r.corridor:.3f}, phase {r.phase:.3f}, magnitude "
         f"{r.magnitude:.3f}, slope {r.slope:.3f})" for mass, r in c.ratings.items()))
-    lines.append("  errors RMS / max|measured|: " + ", ".join(f"{m} {e:.4f}" for m, e in c.errors.items()))
+    if c.terms is not None:
+        lines.append(f"  {'term of J':<18}{'measured':>10}{'simulated':>11}{'error':>9}{'weight':>8}")
+        for term, row in c.terms.iterrows():
+            cells = ["" if v is None or v != v else f"{v:.3f}" for v in (row["measured"], row["simulated"])]
+            lines.append(f"    {term:<16}{cells[0]:>10}{cells[1]:>11}{row['error']:9.4f}{row['weight']:8.2f}")
+    for target in c.targets():
+        lines.append(f"  target {target['target']}: {'met' if target['met'] else 'MISSED'}")
     for mass in c.metrics:
         table = c.metric_table(mass)
         lines.append(f"  {mass} pulse (CFC 60)       measured  simulated")
         for key, label, scale in (("peak_g", "peak [g]", 1.0), ("peak_time_s", "peak time [ms]", 1000.0),
                                   ("time_to_zero_velocity_s", "zero velocity [ms]", 1000.0),
-                                  ("dynamic_crush_m", "dynamic crush [m]", 1.0), ("rebound_mps", "rebound [m/s]", 1.0),
-                                  ("olc_g", "OLC [g]", 1.0)):
+                                  ("delta_v_mps", "delta-V [m/s]", 1.0),
+                                  ("dynamic_crush_m", "dynamic crush [m]", 1.0),
+                                  ("separation_crush_m", "separation crush [m]", 1.0),
+                                  ("rebound_mps", "rebound [m/s]", 1.0), ("olc_g", "OLC [g]", 1.0)):
             values = [table.loc[key, k] for k in ("measured", "simulated")]
             cells = [f"{'–':>10}" if v is None or v != v else f"{v * scale:10.3f}" for v in values]
             lines.append(f"    {label:<22}{cells[0]} {cells[1]}")
@@ -557,7 +741,7 @@ def fit_table(found):
 def _view(args):
     from . import timeline
 
-    return timeline.view(args.recording, web=args.web, bind=args.bind)
+    return timeline.view(args.recording, web=args.web, bind=args.bind, port=args.port, web_port=args.web_port)
 
 
 if __name__ == "__main__":

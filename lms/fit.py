@@ -55,25 +55,48 @@ import pandas as pd
 
 from . import search as _search
 from .options import Options
-from .pulse import STANDARD_GRAVITY, cfc_filter, channel_pulse, pulse_metrics
+from .dataset import DATA_DIR, PAPER_DATASET
+from .pulse import STANDARD_GRAVITY, cfc_filter, channel_pulse, integrate, pulse_metrics, separation_index
 
 # The channels of an NHTSA test that give each mass's pulse, averaged (J211's CFC 60 for structure).
 CHANNELS = {"body": ("LEFT REAR SEAT CROSSMEMBER X", "RIGHT REAR SEAT CROSSMEMBER X"), "engine": ("TOP OF ENGINE X",)}
-# The objective's weights: the body pulse is what the model is for (the occupant compartment's
-# deceleration), the engine's is a check on how the front end loads it.
-WEIGHTS = {"body": 0.8, "engine": 0.2}
+# The objective's weights per term. "whole": the body pulse is what the model is for (the occupant
+# compartment's deceleration), the engine's a check on how the front end loads it; ΔV, dynamic crush
+# and rebound are what a crash engineer reads first and what a prediction must carry to other
+# speeds; the residual crush (measured at rest, after the structure has sprung back further than a
+# lumped member can) weighs less. "pulses": the fit before issue 20, pulses alone.
+OBJECTIVES = {
+    "whole": {"body": 1.0, "engine": 0.25, "delta_v": 0.5, "dynamic_crush": 1.0, "rebound": 1.0,
+              "residual_crush": 0.5},
+    "pulses": {"body": 0.8, "engine": 0.2},
+}
+WEIGHTS = OBJECTIVES["pulses"]
+# How each whole-crash term's error is scaled: by the impact speed, or by its measured value.
+TERM_SCALES = {"delta_v": "v0", "dynamic_crush": "measured", "rebound": "v0", "residual_crush": "measured"}
+# What a fitted car is held to (issue 20): body rating at least, crush and residual relative, rebound absolute.
+TARGETS = {"body_iso18571": 0.80, "dynamic_crush_relative": 0.05, "rebound_mps": 0.5, "residual_crush_relative": 0.15}
 CFC = 60
-GAMMA_BOUNDS = (0.25, 4.0)
-LENGTH_BOUNDS = (0.05, 1.5)  # [m]: from a bracket to a whole front end
+TOPOLOGIES = {"paper": (PAPER_DATASET, "normal"),
+              "fwd-transverse": (DATA_DIR / "topologies" / "fwd-transverse", "normal")}
+DEFAULT_TOPOLOGY = "fwd-transverse"  # both tests in data/ are of front-wheel-drive cars with transverse engines
+# Elastic unloading: a crushed member springs back by its elastic deflection F/k and returns that
+# energy (the rebound a test measures); rigid unloading would return none from a plastic member.
+# Bottoming stays the package's (elastic: a stiff solid past L). The fit keeps every member inside its
+# length, so only predictions at higher speeds rest on it; `lms predict --bottoming hold` shows them
+# with a member that goes on crushing at its steady force instead. (The search itself reaches better
+# fits of test 10146 with the stiff solid: body ISO 0.812 against 0.766 and 0.777 with "hold", seeds
+# 0 and 1, at the default budget.)
+FIT_OPTIONS = Options(unloading="elastic")
 LEAD_S = 0.020  # zeros before first contact in the simulated pulse, for the filter [s]
 FITTED_MODE = "fitted"
-POPSIZE = 8
-MAXITER = 150
+POPSIZE = 6
+MAXITER = 450
 CAP = 100.0  # a channel's error e counts at most this much
 PENALTY = _search.PENALTY
 CONSTRAINT_FLOOR = CAP + 1.0  # above every J of a design inside its members
 NOT_RUN = _search.NOT_RUN
 PREDICTION_SPEEDS_KMH = (40.0, 48.0, 64.0)
+PREDICTION_RANGE_KMH = (30.0, 70.0, 1.0)  # low, high, step: what `lms predict` and the notebook sweep [km/h]
 
 
 class FitError(ValueError):
@@ -109,6 +132,14 @@ class Comparison:
     constraints : pandas.DataFrame
         ``quantity``, ``value``, ``limit`` and ``met``: each member's |δ|max / L and the share of
         E0 absorbed beyond the crush lengths.
+    terms : pandas.DataFrame
+        Indexed by ``term`` (the masses' pulses, ``delta_v`` [m/s], ``dynamic_crush`` [m],
+        ``rebound`` [m/s], ``residual_crush`` [m]): ``measured``, ``simulated``, ``error`` and
+        ``weight`` in J.
+    bounds : pandas.DataFrame or None
+        `lms.bounds.Resolved.table` of the design: every bound, its value and whether it is active.
+    objective_name : str
+        ``"whole"`` or ``"pulses"``.
     """
 
     design: object
@@ -122,6 +153,9 @@ class Comparison:
     ratings: dict
     metrics: dict
     constraints: pd.DataFrame
+    terms: pd.DataFrame = None
+    bounds: pd.DataFrame = None
+    objective_name: str = "pulses"
 
     @property
     def feasible(self):
@@ -133,9 +167,37 @@ class Comparison:
         pair = self.metrics[mass]
         return pd.concat([pair["measured"].to_frame("measured"), pair["simulated"].to_frame("simulated")]).T
 
+    def targets(self):
+        """Issue 20's targets (`TARGETS`) against this design: one dict per target the test measures."""
+        out = []
+        if "body" in self.ratings:
+            value = self.ratings["body"].overall
+            out.append({"target": "body ISO/TS 18571 >= 0.80", "measured": None, "simulated": value,
+                        "met": bool(value >= TARGETS["body_iso18571"])})
+        terms = self.terms if self.terms is not None else pd.DataFrame()
+        for term, label, tolerance, relative in (
+                ("dynamic_crush", "dynamic crush within 5 %", TARGETS["dynamic_crush_relative"], True),
+                ("rebound", "rebound within 0.5 m/s", TARGETS["rebound_mps"], False),
+                ("residual_crush", "residual crush within 15 %", TARGETS["residual_crush_relative"], True)):
+            if term in terms.index:
+                m, v = float(terms.loc[term, "measured"]), float(terms.loc[term, "simulated"])
+                off = abs(v - m) / m if relative else abs(v - m)
+                out.append({"target": label, "measured": m, "simulated": v, "off_by": off, "met": bool(off <= tolerance)})
+        return out
+
     def summary(self):
-        """JSON-ready: ratings, metrics, errors, objective, constraints."""
+        """JSON-ready: ratings, metrics, terms, errors, objective, constraints, bounds, targets."""
+        terms = {} if self.terms is None else {
+            k: {c: (None if v is None or v != v else float(v)) for c, v in row.items()}
+            for k, row in self.terms.to_dict(orient="index").items()}
+        bounds = [] if self.bounds is None else [
+            {k: (None if isinstance(v, float) and v != v else (bool(v) if k == "active" else v)) for k, v in r.items()}
+            for r in self.bounds.to_dict(orient="records")]
         return {
+            "objective_name": self.objective_name,
+            "terms": terms,
+            "targets": self.targets(),
+            "bounds": bounds,
             "objective": self.objective,
             "errors": dict(self.errors),
             "weights": dict(self.weights),
@@ -229,14 +291,17 @@ class FitResult:
         """The fit as one JSON-ready dict (``lms fit --json``); the same for the same seed (no wall time in it)."""
         design = self.design
         tuning = self.result.tuning
+        returned = energy_returned(self.result)
         members = {}
         for j, member in enumerate(design.members):
             row = self.result.members.loc[member.id]
             members[member.id] = {
                 "lambda": member.energy_index, "crush_length_m": member.crush_length_m, "p": member.p,
+                "q": member.q, "s": member.s, "clearance_m": member.clearance_m, "two_way": member.two_way,
                 "elastic_range_m": member.p * member.crush_length_m,
                 "steady_force_N": float(tuning.steady_force_n[j]), "peak_force_N": float(tuning.peak_force_n[j]),
                 "max_crush_ratio": float(row["max_crush_ratio"]), "energy_fraction": float(row["energy_fraction"]),
+                "returned_energy_fraction": float(returned[member.id]),
             }
         return {
             "test": {**self.test_info, "source": self.source},
@@ -252,11 +317,79 @@ class FitResult:
                        "popsize": self.settings["popsize"], "maxiter": self.settings["maxiter"],
                        "seed": self.settings["seed"], "fitted_lambdas": list(self.settings["members"]),
                        "fitted_lengths": list(self.settings["lengths"]),
+                       "fitted_p": list(self.settings.get("p", ())),
+                       "bounds_file": self.settings.get("bounds"), "objective": self.settings.get("objective"),
+                       "topology": self.settings.get("topology"),
+                       "parameters_per_dof": len(self.parameters) / sum(not m.at_barrier for m in design.masses),
                        "gamma_bounds": list(self.settings["gamma_bounds"]),
                        "length_bounds_m": {m: list(b) for m, b in self.settings["length_bounds"].items()}},
             "warnings": self.result.warnings,
             "result": self.result.summary(),
         }
+
+
+def energy_returned(result):
+    """Per member, the share of E0 it gave back: its largest work during the crash less its work at the end.
+
+    A member that stores energy elastically and releases it (springing back, or a mount swinging)
+    returns it to the masses as rebound or vibration; a member that crushes plastically keeps it.
+
+    Parameters
+    ----------
+    result : lms.CrashResult
+
+    Returns
+    -------
+    pandas.Series
+        Indexed by member id. [-]
+    """
+    h = result.history
+    out = {}
+    for m in result.design.member_ids:
+        work = h[f"work_{m}_J"].to_numpy()
+        out[m] = float((work.max() - work[-1]) / result.e0_j)
+    return pd.Series(out, name="returned_energy_fraction")
+
+
+def topology_table(fits):
+    """Fits side by side, so that a user sees whether a topology's extra members earn their keep.
+
+    Parameters
+    ----------
+    fits : dict
+        ``{label: FitResult}``, e.g. one per topology and test.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per fit, indexed by label: ``test``, ``topology``, ``members``, ``parameters``,
+        ``parameters_per_dof`` (fitted parameters per moving mass), ``objective`` (J),
+        ``body_iso18571``, ``engine_iso18571`` (NaN without an engine channel), the simulated
+        ``delta_v_mps``, ``dynamic_crush_m``, ``rebound_mps``, ``residual_crush_m`` (the
+        separation crush) with their ``*_measured`` beside, and ``targets_met`` ("k of n").
+    """
+    rows = {}
+    for label, found in fits.items():
+        c = found.comparison
+        body = c.metrics["body"]
+        terms = c.terms if c.terms is not None else pd.DataFrame()
+        residual = terms.loc["residual_crush", "measured"] if "residual_crush" in terms.index else np.nan
+        targets = c.targets()
+        dof = sum(not m.at_barrier for m in found.design.masses)
+        rows[label] = {
+            "test": found.test_number, "topology": found.settings.get("topology"),
+            "members": len(found.design.members), "parameters": len(found.parameters),
+            "parameters_per_dof": len(found.parameters) / dof, "objective": c.objective,
+            "body_iso18571": c.ratings["body"].overall,
+            "engine_iso18571": c.ratings["engine"].overall if "engine" in c.ratings else np.nan,
+            "delta_v_mps": body["simulated"].delta_v_mps, "delta_v_mps_measured": body["measured"].delta_v_mps,
+            "dynamic_crush_m": body["simulated"].dynamic_crush_m,
+            "dynamic_crush_m_measured": body["measured"].dynamic_crush_m,
+            "rebound_mps": body["simulated"].rebound_mps, "rebound_mps_measured": body["measured"].rebound_mps,
+            "residual_crush_m": body["simulated"].separation_crush_m, "residual_crush_m_measured": residual,
+            "targets_met": f"{sum(t['met'] for t in targets)} of {len(targets)}",
+        }
+    return pd.DataFrame.from_dict(rows, orient="index")
 
 
 # -- the test's side ------------------------------------------------------------------------------
@@ -454,9 +587,61 @@ def _objective(errors, weights, violations, failed):
     return np.where(failed | ~np.isfinite(j), NOT_RUN, j)
 
 
+def measured_targets(test, measured, v0_mps, window_s):
+    """What the whole-crash terms of the objective hold the fit to, measured.
+
+    Parameters
+    ----------
+    test : lms.crashtest.CrashTest or None
+        Supplies the residual crush at rest (its vehicle's damage profile), if it states one.
+    measured : pandas.DataFrame
+        `measured_pulses` (its ``body`` column gives ΔV, dynamic crush and rebound).
+    v0_mps : float
+        [m/s]
+    window_s : (float, float)
+        [s]
+
+    Returns
+    -------
+    dict
+        ``{term: value}``: ``delta_v`` [m/s], ``dynamic_crush`` [m], ``rebound`` [m/s] from the
+        body pulse over the window (`lms.pulse.pulse_metrics`), ``residual_crush`` [m] (the
+        average of the test's damage profile DPD1-6) where the test has one.
+    """
+    out = {}
+    if "body" in measured.columns:
+        t = measured.index.to_numpy()
+        seen = (t >= window_s[0] - 1e-12) & (t <= window_s[1] + 1e-12)
+        m = pulse_metrics(t[seen], measured["body"].to_numpy()[seen], v0_mps, t0_s=window_s[0])
+        out.update(delta_v=m.delta_v_mps, dynamic_crush=m.dynamic_crush_m, rebound=m.rebound_mps)
+    vehicle = getattr(test, "vehicle", None)
+    residual = None if vehicle is None else vehicle.residual_crush_average_m
+    if residual is not None and residual > 0:
+        out["residual_crush"] = float(residual)
+    return out
+
+
+def _term_errors(simulated, targets, v0_mps):
+    """Each whole-crash term's error: ΔV and rebound over V0, crush and residual crush relative."""
+    out = {}
+    for term, target in targets.items():
+        scale = v0_mps if TERM_SCALES[term] == "v0" else target
+        out[term] = np.abs(np.asarray(simulated[term], dtype=float) - target) / scale
+    return out
+
+
+def _simulated_terms(t, body_g, v0_mps, inside):
+    """ΔV, crush, rebound and separation crush of (rows, n) filtered body pulses over the window."""
+    tt = t[inside]
+    v, x = integrate(tt, body_g[:, inside] * STANDARD_GRAVITY, v0_mps)
+    k = separation_index(x, body_g[:, inside])
+    return {"delta_v": v0_mps - v.min(axis=1), "dynamic_crush": x.max(axis=1),
+            "rebound": np.maximum(0.0, -v.min(axis=1)), "residual_crush": x[np.arange(len(k)), k]}
+
+
 def compare(design, measured, options=None, *, weights=None, window_s=None, cfc=CFC, max_crush_ratio=1.0,
-            beyond_length_max=0.01):
-    """Simulate a design and hold it against a test's measured pulses.
+            beyond_length_max=0.01, objective="whole", test=None, bounds=None):
+    """Simulate a design and hold it against a test: its pulses, ΔV, crush, rebound and residual crush.
 
     Parameters
     ----------
@@ -466,13 +651,20 @@ def compare(design, measured, options=None, *, weights=None, window_s=None, cfc=
     options : lms.Options, optional
         Refined to the step the design's laws allow (`lms.simulate.at_its_step`).
     weights : dict, optional
-        ``{mass: weight}`` of the objective (default `WEIGHTS` for the masses measured).
+        ``{term: weight}`` of the objective (default: the `objective`'s, `OBJECTIVES`, for the
+        terms the test measures).
     window_s : (float, float or None), optional
         Interval of evaluation (default: 0 to the crash's end). [s]
     cfc : float
         Filter of the simulated pulses (as the measured ones). [Hz]
     max_crush_ratio, beyond_length_max : float
         The members' limits (see `lms.search.member_violations`).
+    objective : {"whole", "pulses"}
+        Which terms J holds (`OBJECTIVES`).
+    test : lms.crashtest.CrashTest, optional
+        Supplies the residual crush (its vehicle) when `measured` is a frame.
+    bounds : lms.bounds.Resolved, optional
+        Reported with the design (each bound and whether it is active).
 
     Returns
     -------
@@ -482,11 +674,13 @@ def compare(design, measured, options=None, *, weights=None, window_s=None, cfc=
     from .simulate import at_its_step, simulate
 
     if not isinstance(measured, pd.DataFrame):
-        measured = measured_pulses(measured, cfc=cfc)
+        test = load_test(measured) if test is None else test
+        measured = measured_pulses(test, cfc=cfc)
     masses = list(measured.columns)
-    weights = _weights(weights, masses)
     options = at_its_step(design, Options() if options is None else options)
     window = _window(window_s, options, measured)
+    targets = measured_targets(test, measured, design.v0_mps, window) if objective == "whole" else {}
+    weights = _weights(weights, masses + list(targets), objective)
     result = simulate(design, options)
     simulated = simulated_pulses(result, masses, cfc)
     t = simulated.index.to_numpy()
@@ -508,39 +702,98 @@ def compare(design, measured, options=None, *, weights=None, window_s=None, cfc=
                                       t0_s=window[0]),
             "simulated": pulse_metrics(t[inside], sim[inside], design.v0_mps, t0_s=window[0]),
         }
+    body_terms = {}
+    if "body" in masses:
+        body_terms = {k: float(v[0]) for k, v in
+                      _simulated_terms(t, simulated["body"].to_numpy()[None, :], design.v0_mps, inside).items()}
+    term_errors = {k: float(v) for k, v in _term_errors(body_terms, targets, design.v0_mps).items()}
+    errors.update(term_errors)
     frame = pd.DataFrame({"max_crush_ratio_" + m: [float(r)] for m, r in zip(design.member_ids,
                                                                              result.max_crush_ratios)})
     frame["beyond_length_energy_fraction"] = result.beyond_length_energy_fraction
     violations = _search.member_violations(frame, design.member_ids, max_crush_ratio, beyond_length_max)
-    objective = float(_objective(np.array([[errors[m] for m in masses]]), [weights[m] for m in masses], violations,
-                                 np.array([False]))[0])
+    order = list(weights)
+    J = float(_objective(np.array([[errors[k] for k in order]]), [weights[k] for k in order], violations,
+                         np.array([False]))[0])
     constraints = pd.DataFrame(
         [(f"max_crush_ratio_{m}", float(r), max_crush_ratio) for m, r in zip(design.member_ids, result.max_crush_ratios)]
         + [("beyond_length_energy_fraction", result.beyond_length_energy_fraction, beyond_length_max)],
         columns=["quantity", "value", "limit"])
     constraints["met"] = constraints["value"] <= constraints["limit"]
-    return Comparison(design, options, result, pd.DataFrame(pulses), window, errors, weights, objective, ratings,
-                      metrics, constraints)
+    rows = [(m, None, None, errors[m], weights.get(m, 0.0)) for m in masses]
+    rows += [(k, targets[k], body_terms[k], errors[k], weights.get(k, 0.0)) for k in targets]
+    terms = pd.DataFrame(rows, columns=["term", "measured", "simulated", "error", "weight"]).set_index("term")
+    bound_table = None if bounds is None else bounds.table(design)
+    return Comparison(design, options, result, pd.DataFrame(pulses), window, errors, weights, J, ratings,
+                      metrics, constraints, terms, bound_table, objective)
 
 
-def _weights(weights, masses):
-    weights = {m: WEIGHTS.get(m, 1.0) for m in masses} if weights is None else dict(weights)
-    unknown = [m for m in weights if m not in masses]
-    if unknown or any(m not in weights for m in masses):
-        raise KeyError(f"weights: expected one weight for each measured mass ({', '.join(masses)}); "
-                       f"got {', '.join(weights) or 'none'}")
+def _weights(weights, terms, objective="whole"):
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective = {objective!r}: expected one of {', '.join(OBJECTIVES)}")
+    default = OBJECTIVES[objective]
+    if weights is None:
+        weights = {k: default[k] for k in terms if k in default}
+    weights = dict(weights)
+    unknown = [k for k in weights if k not in terms]
+    if unknown:
+        raise KeyError(f"weights: {', '.join(map(str, unknown))} not among the terms this test measures "
+                       f"({', '.join(terms)})")
     if not all(isinstance(w, (int, float)) and math.isfinite(w) and w >= 0 for w in weights.values()) \
             or sum(weights.values()) <= 0:
         raise ValueError(f"weights = {weights!r}: expected finite weights >= 0, not all 0")
-    return {m: float(weights[m]) for m in masses}
+    return {k: float(weights[k]) for k in terms if k in weights}
+
+
+def read_fit_bounds(bounds="physical", topology=DEFAULT_TOPOLOGY):
+    """The bounds of a fit: ``"physical"`` (the topology folder's own ``bounds.csv`` if it has one, else
+    ``data/fit/bounds.csv``), ``"legacy"`` or a bounds CSV (`lms.bounds.read_bounds`)."""
+    from . import bounds as _bounds_module
+
+    if str(bounds) == "physical" and topology is not None:
+        bounds = _bounds_module.for_topology(topology_folder(topology))
+    return _bounds_module.read_bounds(bounds)
+
+
+def topology_folder(topology):
+    """The dataset folder of a named topology (`TOPOLOGIES`) or of a folder given as such."""
+    if isinstance(topology, str) and topology in TOPOLOGIES:
+        return TOPOLOGIES[topology][0]
+    return Path(topology)
+
+
+def start_design(topology=DEFAULT_TOPOLOGY):
+    """The start design of a fit: a named topology (`TOPOLOGIES`) or a dataset folder (its first mode).
+
+    Parameters
+    ----------
+    topology : str or Path or lms.Design
+
+    Returns
+    -------
+    lms.Design
+    """
+    from .dataset import load_dataset
+    from .design import Design
+
+    if isinstance(topology, Design):
+        return topology
+    if isinstance(topology, str) and topology in TOPOLOGIES:
+        folder, mode = TOPOLOGIES[topology]
+        return load_dataset(folder).design(mode)
+    folder = Path(topology)
+    if not folder.is_dir():
+        raise FitError(f"topology = {str(topology)!r}: expected one of {', '.join(TOPOLOGIES)} or a dataset folder")
+    dataset = load_dataset(folder)
+    return dataset.design(dataset.modes[0])
 
 
 # -- the search -----------------------------------------------------------------------------------
 
-def fit_test(test, design=None, *, options=None, channels=None, weights=None, mass_fractions=None, masses=None,
-             members=None, lengths=None, gamma_bounds=GAMMA_BOUNDS, length_bounds=LENGTH_BOUNDS, window_s=None,
-             cfc=CFC, max_crush_ratio=1.0, beyond_length_max=0.01, popsize=POPSIZE, maxiter=MAXITER, seed=0,
-             progress=None):
+def fit_test(test, design=None, *, topology=DEFAULT_TOPOLOGY, bounds="physical", objective="whole", options=None,
+             channels=None, weights=None, mass_fractions=None, masses=None, members=None, lengths=None,
+             window_s=None, cfc=CFC, max_crush_ratio=1.0, beyond_length_max=0.01, popsize=POPSIZE,
+             maxiter=MAXITER, seed=0, progress=None):
     """Fit a design's members to a crash test by differential evolution (module docstring).
 
     Parameters
@@ -548,24 +801,30 @@ def fit_test(test, design=None, *, options=None, channels=None, weights=None, ma
     test : lms.crashtest.CrashTest or str or Path
         The test, or its NHTSA folder.
     design : lms.Design, optional
-        Start design (default: the paper's car, normal mode); its masses are scaled to the test
+        Start design; default: the `topology`'s. Its masses are scaled to the test
         (`car_design`) and its V0 set to the test's.
+    topology : str or Path
+        A name of `TOPOLOGIES` (``"paper"``, ``"fwd-transverse"``) or a dataset folder.
+    bounds : str or Path or lms.bounds.Bounds
+        ``"physical"`` (``data/fit/bounds.csv``), ``"legacy"`` (the fit before physical bounds:
+        lengths 0.05-1.5 m, p as the start design's, no room limits) or a bounds CSV
+        (`lms.bounds`).
+    objective : {"whole", "pulses"}
+        ``"whole"``: the pulses, ΔV, dynamic crush, rebound and residual crush; ``"pulses"``:
+        the body and engine pulses alone (the fit before issue 20). Weights: `OBJECTIVES`.
     options : lms.Options, optional
-        Laws and integration of every run (default `lms.Options()`, 150 ms at 1e-5 s).
+        Laws and integration of every run (default `FIT_OPTIONS`: elastic unloading, 150 ms).
     channels : dict, optional
-        ``{mass id: channels}`` (default `CHANNELS`: body and engine).
+        ``{mass id: channels}`` (default `CHANNELS`: body and engine, those the test has).
     weights : dict, optional
-        ``{mass id: weight}`` of the objective (default `WEIGHTS`: body 0.8, engine 0.2).
+        ``{term: weight}`` overriding the objective's.
     mass_fractions, masses : dict, optional
         See `car_design`.
     members : sequence of str, optional
         Members whose λ is fitted (default: all); the others keep theirs.
     lengths : sequence of str, optional
-        Members whose crush length is fitted (default: all; ``()`` for none).
-    gamma_bounds : (float, float)
-        Range of γ.
-    length_bounds : (float, float) or dict
-        Range of each fitted crush length, or ``{member: (low, high)}`` per member. [m]
+        Members whose crush length is fitted (default: those the bounds give a range; ``()``
+        for none).
     window_s : (float, float or None), optional
         Interval of evaluation (default: 0 to the crash's end). [s]
     cfc : float
@@ -587,27 +846,46 @@ def fit_test(test, design=None, *, options=None, channels=None, weights=None, ma
         If the test lacks a channel, its impact speed or its mass.
     lms.crashtest.CrashTestError
         If the test folder is missing or malformed.
+    lms.dataset.ProblemsError
+        If the bounds file is malformed or its rows do not fit the design.
     """
     from scipy.optimize import differential_evolution
 
-    from .simulate import at_its_step, simulate_batch_accelerations
+    from . import bounds as _bounds_module
+    from .simulate import at_its_step, simulate_batch_fields
+    from .sweep import MEMBER_FIELDS
 
     started = time.perf_counter()
     test = load_test(test)
-    options = Options() if options is None else options
+    options = FIT_OPTIONS if options is None else options
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective = {objective!r}: expected one of {', '.join(OBJECTIVES)}")
+    if channels is None:
+        channels = {m: keys for m, keys in CHANNELS.items() if _has_channels(test, keys)}
+        if "body" not in channels:
+            channels = {"body": CHANNELS["body"]}  # measured_pulses names what is missing
     measured = measured_pulses(test, channels, cfc)
-    start = car_design(test, design, mass_fractions=mass_fractions, masses=masses)
+    start = car_design(test, start_design(topology) if design is None else design, mass_fractions=mass_fractions,
+                       masses=masses)
     masses_measured = list(measured.columns)
     for mass_id in masses_measured:
         if mass_id not in start.mass_ids or start.mass(mass_id).at_barrier:
             raise FitError(f"channels: {mass_id!r} is not a moving mass of the design "
                            f"(moving: {', '.join(m.id for m in start.masses if not m.at_barrier)})")
-    weights = _weights(weights, masses_measured)
     window = _window(window_s, options, measured)
+    targets = measured_targets(test, measured, start.v0_mps, window) if objective == "whole" else {}
+    weights = _weights(weights, masses_measured + list(targets), objective)
+    terms = list(weights)
+    if not isinstance(bounds, _bounds_module.Bounds):
+        bounds = read_fit_bounds(bounds, topology if design is None else None)
+    resolved = bounds.resolve(start, getattr(test, "vehicle", None))
     members = list(start.member_ids if members is None else members)
-    lengths = list(start.member_ids if lengths is None else lengths)
+    lengths = [m for m in start.member_ids if m in resolved.lengths] if lengths is None else list(lengths)
     for member in members + lengths:
         start.member(member)  # KeyError naming the valid ids
+    missing = [m for m in lengths if m not in resolved.lengths]
+    if missing:
+        raise FitError(f"lengths: {', '.join(missing)} have no crush_length_m range in {bounds.source}")
     if not members:
         raise ValueError("members: expected at least one member whose λ to fit")
     if len(set(members)) != len(members) or len(set(lengths)) != len(lengths):
@@ -616,53 +894,79 @@ def fit_test(test, design=None, *, options=None, channels=None, weights=None, ma
     share = 1.0 - fixed
     if not share > 0:
         raise ValueError(f"the members not fitted hold Σλ = {fixed:g}: nothing is left for the fitted ones")
-    gamma_bounds = _bounds(gamma_bounds, "gamma_bounds")
-    per_length = {m: _bounds(length_bounds[m] if isinstance(length_bounds, dict) else length_bounds,
-                             f"length_bounds of {m}") for m in lengths}
-    if isinstance(length_bounds, dict) and [m for m in length_bounds if m not in lengths]:
-        raise KeyError(f"length_bounds names members whose length is not fitted: "
-                       f"{', '.join(m for m in length_bounds if m not in lengths)}")
     for name, value in (("popsize", popsize), ("maxiter", maxiter), ("seed", seed)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < (0 if name == "seed" else 1):
             raise ValueError(f"{name} = {value!r}: expected an integer >= {0 if name == 'seed' else 1}")
+    gamma_bounds = resolved.gamma[:2]
+    per_length = {m: resolved.lengths[m][:2] for m in lengths}
+    p_fixed = {m: b[0] for m, b in resolved.p.items() if b[0] == b[1]}
+    p_fitted = [m for m in start.member_ids if m in resolved.p and m not in p_fixed]
+    gaps = [m for m in start.member_ids if m in resolved.clearances]
+    # the envelope's q keeps its place after the peak (a blank q, q = p, follows p)
+    q_follows = {m.id for m in start.members if m.q == m.p}
 
     n_lambda = len(members)
-    index = {m: j for j, m in enumerate(start.member_ids)}
+    n_x = n_lambda + 1 + len(lengths) + len(p_fitted) + len(gaps)
+    ids = start.member_ids
+    columns = [[ids.index(m) for m in group] for group in (members, lengths, p_fitted, gaps)]
+    base = {f: np.array([getattr(m, f) for m in start.members], dtype=float) for f in MEMBER_FIELDS}
+    follows = np.array([m in q_follows for m in ids])
+    may_shorten = np.array([m in lengths for m in ids])
+    fixed_p = [(ids.index(m), value) for m, value in p_fixed.items()]
 
-    def designs_for(x):
-        out = []
-        for column in np.asarray(x, dtype=float).reshape(n_lambda + 1 + len(lengths), -1).T:
-            u = column[:n_lambda]
-            total = u.sum()
-            lam = share * (u / total if total > 0 else np.full(n_lambda, 1.0 / n_lambda))
-            changes = [{} for _ in start.members]
-            for member, value in zip(members, lam):
-                changes[index[member]]["energy_index"] = min(1.0, float(value))
-            for member, value in zip(lengths, column[n_lambda + 1:]):
-                changes[index[member]]["crush_length_m"] = float(value)
-            new = tuple(dataclasses.replace(m, **c) if c else m for m, c in zip(start.members, changes))
-            out.append(dataclasses.replace(start, members=new, gamma=float(column[n_lambda])))
-        return out
+    def fields_for(x):
+        """The candidates' member fields (n, n_members) and γ (n,) from the search's x (n_x, n)."""
+        X = np.asarray(x, dtype=float).reshape(n_x, -1).T
+        n = X.shape[0]
+        f = {name: np.tile(values, (n, 1)) for name, values in base.items()}
+        u = X[:, :n_lambda]
+        total = u.sum(axis=1, keepdims=True)
+        lam = share * np.where(total > 0, u / np.where(total > 0, total, 1.0), 1.0 / n_lambda)
+        f["energy_index"][:, columns[0]] = np.minimum(1.0, lam)
+        gamma = X[:, n_lambda].copy()
+        k = n_lambda + 1
+        f["crush_length_m"][:, columns[1]] = X[:, k:k + len(lengths)]
+        k += len(lengths)
+        for j, value in fixed_p:
+            f["p"][:, j] = value
+        f["p"][:, columns[2]] = X[:, k:k + len(p_fitted)]
+        k += len(p_fitted)
+        f["clearance_m"][:, columns[3]] = X[:, k:]
+        # the envelope's q keeps its place after the peak (a blank q, q = p, follows p)
+        f["q"] = np.where(follows, f["p"], np.maximum(f["q"], f["p"]))
+        f["crush_length_m"] = resolved.fit_path_arrays(start, f["crush_length_m"], f["clearance_m"], may_shorten)
+        return f, gamma
+
+    def design_of(f, gamma, row):
+        new = tuple(dataclasses.replace(m, **{name: float(f[name][row, j]) for name in MEMBER_FIELDS})
+                    for j, m in enumerate(start.members))
+        return dataclasses.replace(start, members=new, gamma=float(gamma[row]))
 
     t_measured = measured.index.to_numpy()
     counter = {"evaluations": 0, "not_run": 0}
     reference = {}
 
     def cost(x):
-        candidates = designs_for(x)
-        counter["evaluations"] += len(candidates)
-        summary, t, acc = simulate_batch_accelerations(candidates, masses_measured, options)
+        fields, gamma = fields_for(x)
+        counter["evaluations"] += len(gamma)
+        summary, t, acc = simulate_batch_fields(start, fields, gamma, masses_measured, options)
         if "inside" not in reference:
             reference["inside"] = (t >= window[0] - 1e-12) & (t <= window[1] + 1e-12)
             reference["measured"] = {m: np.interp(t, t_measured, measured[m].to_numpy()) for m in masses_measured}
         failed = summary["failed"].to_numpy()
         counter["not_run"] += int(failed.sum())
-        errors = np.empty((len(candidates), len(masses_measured)))
-        for k, mass in enumerate(masses_measured):
+        errors = {}
+        pulses = {}
+        for mass in masses_measured:
             a = np.where(failed[:, None], 0.0, acc[mass])
-            errors[:, k] = _errors(filtered_decel(t, a, cfc), reference["measured"][mass], reference["inside"])
+            pulses[mass] = filtered_decel(t, a, cfc)
+            errors[mass] = _errors(pulses[mass], reference["measured"][mass], reference["inside"])
+        if targets:
+            errors.update(_term_errors(_simulated_terms(t, pulses["body"], start.v0_mps, reference["inside"]),
+                                       targets, start.v0_mps))
+        matrix = np.stack([errors[k] for k in terms], axis=1)
         violations = _search.member_violations(summary, start.member_ids, max_crush_ratio, beyond_length_max)
-        return _objective(errors, [weights[m] for m in masses_measured], np.nan_to_num(violations), failed)
+        return _objective(matrix, [weights[k] for k in terms], np.nan_to_num(violations), failed)
 
     generations = []
 
@@ -674,39 +978,51 @@ def fit_test(test, design=None, *, options=None, channels=None, weights=None, ma
 
     lam0 = np.array([start.member(m).energy_index for m in members])
     x0 = np.concatenate([lam0 if lam0.sum() > 0 else np.ones(n_lambda), [np.clip(start.gamma, *gamma_bounds)],
-                         [np.clip(start.member(m).crush_length_m, *per_length[m]) for m in lengths]])
-    bounds = [(0.0, 1.0)] * n_lambda + [gamma_bounds] + [per_length[m] for m in lengths]
-    found = differential_evolution(cost, bounds, popsize=popsize, maxiter=maxiter, rng=seed, x0=x0, vectorized=True,
-                                   updating="deferred", polish=False, callback=callback)
-    best = designs_for(found.x)[0]
-    fitted = compare(best, measured, options, weights=weights, window_s=window, cfc=cfc,
-                     max_crush_ratio=max_crush_ratio, beyond_length_max=beyond_length_max)
-    initial = compare(start, measured, at_its_step(start, options), weights=weights, window_s=window, cfc=cfc,
-                      max_crush_ratio=max_crush_ratio, beyond_length_max=beyond_length_max)
+                         [np.clip(start.member(m).crush_length_m, *per_length[m]) for m in lengths],
+                         [np.clip(start.member(m).p, *resolved.p[m][:2]) for m in p_fitted],
+                         [np.clip(start.member(m).clearance_m, *resolved.clearances[m][:2]) for m in gaps]])
+    x_bounds = ([(0.0, 1.0)] * n_lambda + [gamma_bounds] + [per_length[m] for m in lengths]
+                + [resolved.p[m][:2] for m in p_fitted] + [resolved.clearances[m][:2] for m in gaps])
+    found = differential_evolution(cost, x_bounds, popsize=popsize, maxiter=maxiter, rng=seed, x0=x0,
+                                   vectorized=True, updating="deferred", polish=False, callback=callback)
+    fields, gamma = fields_for(found.x[:, None])
+    best = design_of(fields, gamma, 0)
+    common = dict(weights=weights, window_s=window, cfc=cfc, max_crush_ratio=max_crush_ratio,
+                  beyond_length_max=beyond_length_max, objective=objective, test=test, bounds=resolved)
+    fitted = compare(best, measured, options, **common)
+    initial = compare(start, measured, at_its_step(start, options), **common)
     rows = [("lambda", m, start.member(m).energy_index, best.member(m).energy_index, 0.0, 1.0) for m in members]
     rows.append(("gamma", "", start.gamma, best.gamma, *gamma_bounds))
     rows += [("crush_length_m", m, start.member(m).crush_length_m, best.member(m).crush_length_m, *per_length[m])
              for m in lengths]
+    rows += [("p", m, start.member(m).p, best.member(m).p, *resolved.p[m][:2]) for m in p_fitted]
+    rows += [("clearance_m", m, start.member(m).clearance_m, best.member(m).clearance_m, *resolved.clearances[m][:2])
+             for m in gaps]
     parameters = pd.DataFrame(rows, columns=["parameter", "member", "start", "fitted", "low", "high"])
     settings = {"popsize": int(popsize), "maxiter": int(maxiter), "seed": int(seed), "members": tuple(members),
-                "lengths": tuple(lengths), "gamma_bounds": gamma_bounds, "length_bounds": per_length,
-                "channels": {m: tuple(CHANNELS[m] if channels is None else channels[m]) for m in masses_measured},
-                "cfc": cfc, "mass_fractions": {m.id: m.mass_kg / start.total_mass_kg for m in start.masses}}
+                "lengths": tuple(lengths), "p": tuple(p_fitted), "clearances": tuple(gaps), "gamma_bounds": gamma_bounds,
+                "length_bounds": per_length, "bounds": bounds.source, "objective": objective,
+                "topology": str(topology) if design is None else "given design",
+                "channels": {m: tuple(channels[m]) for m in masses_measured},
+                "cfc": cfc, "mass_fractions": {m.id: m.mass_kg / start.total_mass_kg for m in start.masses},
+                "targets": dict(targets)}
     info = {"number": test.test_number, "title": test.title, "impact_speed_kmh": test.impact_speed_kmh,
             "impact_speed_mps": test.impact_speed_mps, "test_mass_kg": test.test_mass_kg}
+    vehicle = getattr(test, "vehicle", None)
+    if vehicle is not None:
+        info["vehicle"] = vehicle.to_dict()
     return FitResult(test.test_number, test.source, info, fitted, initial, parameters, pd.DataFrame(generations),
                      counter["evaluations"], counter["not_run"], float(found.fun), settings,
                      time.perf_counter() - started)
 
 
-def _bounds(bounds, name):
+def _has_channels(test, keys):
     try:
-        low, high = (float(b) for b in bounds)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {bounds!r}: expected (low, high)") from None
-    if not (math.isfinite(low) and math.isfinite(high) and 0 < low < high):
-        raise ValueError(f"{name} = {bounds!r}: expected finite 0 < low < high")
-    return low, high
+        for key in keys:
+            test.signal(key)
+    except KeyError:
+        return False
+    return True
 
 
 # -- predictions ----------------------------------------------------------------------------------
@@ -749,8 +1065,10 @@ def predict(design, speeds_kmh=PREDICTION_SPEEDS_KMH, options=None, *, cfc=CFC, 
     -------
     pandas.DataFrame
         One row per speed: ``speed_kmh``, ``kind`` (``"prediction"``), ``v0_mps``, ``peak_g`` (body, CFC-filtered as a test's),
-        ``peak_time_ms``, ``peak_unfiltered_g``, ``dynamic_crush_m`` (the body's largest
-        displacement), ``time_to_zero_velocity_ms`` (NaN if it never stops), ``rebound_mps``,
+        ``peak_time_ms``, ``peak_unfiltered_g``, ``delta_v_mps``, ``dynamic_crush_m`` (the body's largest
+        displacement), ``separation_crush_m`` (where it leaves the structure,
+        `lms.pulse.PulseMetrics`), ``time_to_zero_velocity_ms`` (NaN if it never stops),
+        ``rebound_mps``, ``restitution`` (rebound / V0),
         ``olc_g`` (NaN if not reached), ``max_crush_ratio`` (largest |δ| / L of the members) and
         ``most_crushed`` (that member), ``beyond_length_energy_fraction``,
         ``kinetic_energy_fraction_end`` (kinetic energy left at the end over E0) and ``warnings``
@@ -771,16 +1089,48 @@ def predict(design, speeds_kmh=PREDICTION_SPEEDS_KMH, options=None, *, cfc=CFC, 
         m = pulse_metrics(pulse.index.to_numpy(), pulse.to_numpy(), car.v0_mps)
         rows.append({"speed_kmh": float(speed), "kind": "prediction", "v0_mps": car.v0_mps, "peak_g": m.peak_g,
                      "peak_time_ms": m.peak_time_s * 1000.0, "peak_unfiltered_g": result.peak_body_decel_g,
-                     "dynamic_crush_m": m.dynamic_crush_m,
+                     "delta_v_mps": m.delta_v_mps, "dynamic_crush_m": m.dynamic_crush_m,
+                     "separation_crush_m": m.separation_crush_m,
                      "time_to_zero_velocity_ms": np.nan if m.time_to_zero_velocity_s is None
                      else m.time_to_zero_velocity_s * 1000.0,
-                     "rebound_mps": m.rebound_mps, "olc_g": np.nan if m.olc_g is None else m.olc_g,
+                     "rebound_mps": m.rebound_mps, "restitution": m.restitution,
+                     "olc_g": np.nan if m.olc_g is None else m.olc_g,
                      "max_crush_ratio": float(np.max(result.max_crush_ratios)),
                      "most_crushed": design.member_ids[int(np.argmax(result.max_crush_ratios))],
                      "beyond_length_energy_fraction": result.beyond_length_energy_fraction,
                      "kinetic_energy_fraction_end": result.kinetic_energy_fraction_end,
                      "warnings": len(result.warnings)})
     return pd.DataFrame(rows)
+
+
+# What "smooth in speed" means for predictions 1 km/h apart (issue 20): no step between adjacent speeds
+# larger than these, and restitution not rising with speed by more than RESTITUTION_RISE.
+SMOOTH = {"peak_relative": 0.10, "crush_relative": 0.10, "restitution": 0.05}
+RESTITUTION_RISE = 0.02
+
+
+def prediction_steps(table):
+    """The largest changes between adjacent speeds of a `predict` table (sorted by speed).
+
+    Returns
+    -------
+    dict
+        ``peak_relative`` and ``crush_relative``: largest |change| over the smaller value;
+        ``restitution``: largest |change|; ``restitution_rise``: largest rise of restitution
+        from any speed to any higher one (0 if it never rises); ``smooth``: all within
+        `SMOOTH` and `RESTITUTION_RISE`.
+    """
+    t = table.sort_values("speed_kmh")
+    out = {}
+    for key, column in (("peak_relative", "peak_g"), ("crush_relative", "dynamic_crush_m")):
+        v = t[column].to_numpy(dtype=float)
+        out[key] = float(np.max(np.abs(np.diff(v)) / np.minimum(v[1:], v[:-1]))) if v.size > 1 else 0.0
+    e = t["restitution"].to_numpy(dtype=float)
+    out["restitution"] = float(np.max(np.abs(np.diff(e)))) if e.size > 1 else 0.0
+    lowest_before = np.minimum.accumulate(e)
+    out["restitution_rise"] = float(np.max(e - lowest_before)) if e.size else 0.0
+    out["smooth"] = bool(all(out[k] <= SMOOTH[k] for k in SMOOTH) and out["restitution_rise"] <= RESTITUTION_RISE)
+    return out
 
 
 def records(table):
@@ -840,7 +1190,8 @@ def limitations(summary):
     Parameters
     ----------
     summary : dict
-        `FitResult.summary` (or the ``fit.json`` written from it).
+        `FitResult.summary` (or the ``fit.json`` written from it), optionally with
+        ``predictions`` (`records` of `FitResult.predictions`).
 
     Returns
     -------
@@ -861,17 +1212,30 @@ def limitations(summary):
                    f"{SUBSCORES[weakest]}); the simulated peak is {simulated['peak_g']:.1f} g at "
                    f"{1000 * simulated['peak_time_s']:.1f} ms against {measured['peak_g']:.1f} g at "
                    f"{1000 * measured['peak_time_s']:.1f} ms ({change:+.0f} %).")
+    missed = [t for t in summary.get("targets", ()) if not t["met"]]
+    if summary.get("targets"):
+        out.append("Targets: " + "; ".join(
+            f"{t['target']}: {'met' if t['met'] else 'MISSED'}"
+            + ("" if t.get("measured") is None else f" ({t['simulated']:.3f} against {t['measured']:.3f})")
+            for t in summary["targets"]) + ".")
+    if any(t["target"].startswith("residual") for t in missed):
+        sep = metrics.get("body", {}).get("measured", {}).get("separation_crush_m")
+        if sep is not None:
+            out.append(f"The residual crush at rest is measured on the parked car; the test's own body pulse leaves "
+                       f"the structure at {sep:.3f} m (where its deceleration returns to zero), so the structure "
+                       "sprang back further after separation, which pushed the body no more: a lumped member, whose "
+                       "spring-back is what pushes the body (rebound), cannot show both.")
+    members = summary["parameters"]["members"]
+    ranked = sorted(members.items(), key=lambda kv: -kv[1].get("returned_energy_fraction", 0.0))
+    out.append("Energy returned (largest work during the crash less the work at the end, share of E0): "
+               + ", ".join(f"{m} {100 * v.get('returned_energy_fraction', 0.0):.1f} %" for m, v in ranked[:4])
+               + "; absorbed: " + ", ".join(f"{m} {100 * v['energy_fraction']:.1f} %" for m, v in
+                                           sorted(members.items(), key=lambda kv: -kv[1]["energy_fraction"])) + ".")
     search = summary["search"]
-    at_bound = []
-    gamma_low, gamma_high = search["gamma_bounds"]
-    gamma = summary["parameters"]["gamma"]
-    if min(gamma - gamma_low, gamma_high - gamma) <= NEAR_BOUND * (gamma_high - gamma_low):
-        at_bound.append(f"γ = {gamma:.3g} (range {gamma_low:g}–{gamma_high:g})")
-    for member, (low, high) in search["length_bounds_m"].items():
-        length = summary["parameters"]["members"][member]["crush_length_m"]
-        if min(length - low, high - length) <= NEAR_BOUND * (high - low):
-            at_bound.append(f"L of {member} = {length:.3g} m (range {low:g}–{high:g} m)")
-    out.append("Parameters at a bound of their range, which may hold the fit back: "
+    at_bound = [f"{b['parameter']} of {b['applies_to']} = {b['value']:.3g} (range "
+                f"{'' if b['low'] is None else format(b['low'], 'g')}–{b['high']:g})"
+                for b in summary.get("bounds", ()) if b.get("active") and b["low"] != b["high"]]
+    out.append("Bounds active at the fitted car, which may hold the fit back: "
                + ("; ".join(at_bound) if at_bound else "none") + ".")
     close = [f"{c['quantity'][len('max_crush_ratio_'):]} at {c['value']:.2f} L" for c in summary["constraints"]
              if c["quantity"].startswith("max_crush_ratio_") and c["value"] >= NEAR_LENGTH]
@@ -881,27 +1245,27 @@ def limitations(summary):
                + f" ({100 * beyond['value']:.2f} % of E0 beyond the lengths); closest to its length: "
                + (", ".join(close) if close else f"none past {NEAR_LENGTH:g} L") + ".")
     predictions = [r for r in summary.get("predictions", ()) if r["kind"] == "prediction"]
-    fitted = next((r for r in summary.get("predictions", ()) if r["kind"] == "fit"), None)
-    if predictions and fitted is not None:
-        e_fit = fitted["rebound_mps"] / fitted["v0_mps"]
-        bouncy = [r for r in predictions if r["rebound_mps"] / r["v0_mps"] > max(2 * e_fit, e_fit + 0.1)]
-        if bouncy:
-            ranges = sorted(summary["parameters"]["members"].items(), key=lambda kv: -kv[1]["elastic_range_m"])
-            out.append("Predictions: " + "; ".join(
-                f"at {r['speed_kmh']:g} km/h the car rebounds at {r['rebound_mps']:.2f} m/s (e = "
-                f"{r['rebound_mps'] / r['v0_mps']:.2f}, {100 * r['kinetic_energy_fraction_end']:.0f} % of E0 still "
-                "kinetic at the end)" for r in bouncy)
-                + f", against e = {e_fit:.2f} at the test's speed. A member crushed less than its elastic range "
-                "δp = pL (the envelope's p times the fitted length; largest: "
-                + ", ".join(f"{m} {v['elastic_range_m']:.2f} m" for m, v in ranges[:3])
-                + ") returns what it stores, and at lower speeds more of the crush stays within those ranges: one "
-                "test at one speed cannot pin down where the members start to yield.")
+    if predictions:
+        table = pd.DataFrame(summary["predictions"])
+        steps = prediction_steps(table)
+        out.append(f"Predictions over {table['speed_kmh'].min():g}–{table['speed_kmh'].max():g} km/h rest on the "
+                   "members' forces staying what the test identified (no rate effects) and, past the test's crush, on "
+                   f"the bottoming law; largest step between adjacent speeds: peak {100 * steps['peak_relative']:.1f} %, "
+                   f"crush {100 * steps['crush_relative']:.1f} %, restitution {steps['restitution']:.3f}, and restitution "
+                   f"rises with speed by up to {steps['restitution_rise']:.3f} "
+                   + ("(smooth: within 10 %, 10 %, 0.05 and 0.02)" if steps["smooth"] else
+                      "(NOT smooth: the criterion is 10 %, 10 %, 0.05 and 0.02)") + ".")
         past = [r for r in predictions if r["max_crush_ratio"] > 1.0 or r["beyond_length_energy_fraction"] > 0.01]
         if past:
-            out.append("Predictions: " + "; ".join(
-                f"at {r['speed_kmh']:g} km/h the {r['most_crushed']} is crushed to {r['max_crush_ratio']:.2f} L "
-                f"({100 * r['beyond_length_energy_fraction']:.1f} % of E0 beyond the lengths)" for r in past)
-                + ": there the prediction rests on the bottoming law, beyond what the fit saw.")
+            lo = min(r["speed_kmh"] for r in past)
+            worst = max(past, key=lambda r: r["max_crush_ratio"])
+            out.append(f"From {lo:g} km/h a member bottoms out (at {worst['speed_kmh']:g} km/h the "
+                       f"{worst['most_crushed']} to {worst['max_crush_ratio']:.2f} L, "
+                       f"{100 * worst['beyond_length_energy_fraction']:.1f} % of E0 beyond the lengths): there the "
+                       "prediction rests on the bottoming law, beyond what the fit saw.")
+    out.append("The model cannot represent offset or oblique loading (one axis, a full-width rigid barrier), "
+               "strain-rate effects (forces independent of speed), the occupant and restraints, or the engine and "
+               "body deforming in themselves (rigid lumped masses).")
     out.append(f"The search simulated {search['evaluations']} designs in {search['generations']} generations; "
                f"{search['not_run']} ({100 * search['not_run'] / max(1, search['evaluations']):.0f} %) were not run "
                "(members too strong for the step, or a diverging integration).")

@@ -489,8 +489,8 @@ def test_channels(test, curves, cfc=60, ax=None):
     return fig
 
 
-def predictions_plot(table, measured=None):
-    """Predicted peak body deceleration and crush against impact speed (`lms.fit.predict`).
+def predictions_plot(table, measured=None, title=None):
+    """A (fitted) car at other impact speeds: peak, crush, rebound and restitution against speed (`lms.fit.predict`).
 
     Parameters
     ----------
@@ -498,27 +498,44 @@ def predictions_plot(table, measured=None):
         `lms.fit.predict` output (`lms.fit.FitResult.predictions`: the row of ``kind`` ``"fit"``,
         at the test's speed, is drawn filled).
     measured : dict, optional
-        ``{"speed_kmh", "peak_g", "dynamic_crush_m"}`` of the test the car was fitted to, drawn
-        as a black cross.
+        ``{"speed_kmh", "peak_g", "dynamic_crush_m", ...}`` of the test the car was fitted to
+        (any of ``rebound_mps``, ``restitution``, ``residual_crush_m`` too), drawn as black crosses.
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
-    fig = Figure(figsize=(11, 4.2), layout="constrained")
-    panels = (("peak_g", "peak body deceleration [g] (CFC 60)"), ("dynamic_crush_m", "dynamic crush [m]"))
-    for k, (column, ylabel) in enumerate(panels):
-        ax = fig.add_subplot(1, 2, k + 1)
-        color = palette.MASS_COLORS["body"]
-        ax.plot(table["speed_kmh"], table[column], color=color, marker="o", markerfacecolor="white", linestyle="--",
-                label="fitted LMS at other speeds (prediction)")
+    fig = Figure(figsize=(11, 7.6), layout="constrained")
+    panels = (("peak_g", None, "peak body deceleration [g] (CFC 60)"),
+              ("dynamic_crush_m", "separation_crush_m", "body displacement [m]: largest (solid), at separation (dotted)"),
+              ("rebound_mps", None, "rebound speed [m/s]"),
+              ("restitution", None, "restitution e = rebound / V0 [-]"))
+    color = palette.MASS_COLORS["body"]
+    for k, (column, second, ylabel) in enumerate(panels):
+        ax = fig.add_subplot(2, 2, k + 1)
+        if column not in table:
+            ax.set_visible(False)
+            continue
+        ax.plot(table["speed_kmh"], table[column], color=color, marker="o", markersize=3.5, markerfacecolor="white",
+                linestyle="-", label="fitted LMS at other speeds (prediction)")
+        if second is not None and second in table:
+            ax.plot(table["speed_kmh"], table[second], color=color, linestyle=":", linewidth=1.6,
+                    label="at separation (prediction)")
         fitted = table[table["kind"] == "fit"] if "kind" in table else table.iloc[:0]
         if len(fitted):
             ax.plot(fitted["speed_kmh"], fitted[column], "s", color=color, markersize=7,
                     label="fitted LMS at the test's speed")
-        if measured is not None:
+        if measured is not None and measured.get(column) is not None:
             ax.plot([measured["speed_kmh"]], [measured[column]], "x", color=MEASURED_COLOR, markersize=9,
                     markeredgewidth=2, label="the test it was fitted to")
+        if column == "dynamic_crush_m" and measured is not None and measured.get("residual_crush_m") is not None:
+            ax.plot([measured["speed_kmh"]], [measured["residual_crush_m"]], "+", color=MEASURED_COLOR,
+                    markersize=10, markeredgewidth=2, label="the test's residual crush at rest")
         ax.set_xlabel("impact speed [km/h]")
         ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
         if k == 1:
-            _outside(ax)
-    fig.suptitle("Predictions of the fitted car at other speeds (not measured)")
+            ax.legend(fontsize=8, loc="upper left")
+    fig.suptitle(title or "Predictions of the fitted car at other speeds (not measured)")
     return fig

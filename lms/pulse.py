@@ -251,6 +251,15 @@ class PulseMetrics:
         Largest rearward speed, 0 without rebound. [m/s]
     restitution : float
         rebound / V0.
+    separation_crush_m : float
+        Displacement when the deceleration first falls to zero after the largest displacement
+        (the end of the record if it never does): where the structure stops pushing the vehicle
+        back. For a lumped model, whose members unload along their laws, it is the permanent set
+        the vehicle leaves the barrier with; for a test it is an upper bound of the residual
+        crush measured at rest (the structure goes on springing back after separation). [m]
+    separation_time_s : float or None
+        When it separates; None if not within the record (or if the largest displacement is the
+        record's last: the vehicle has not stopped). [s]
     olc_g : float or None
         Occupant load criterion, in g of 9.81 m/s^2; None if the virtual
         occupant does not finish its restraint phase within the record.
@@ -276,6 +285,8 @@ class PulseMetrics:
     olc_t1_s: float | None
     olc_t2_s: float | None
     esw_g: float | None
+    separation_crush_m: float
+    separation_time_s: float | None
     history: pd.DataFrame = field(repr=False)
 
     def to_dict(self):
@@ -330,9 +341,9 @@ def pulse_metrics(t_s, decel, v0_mps, *, units="g", t0_s=0.0, free_flight_m=0.06
         raise ValueError(f"fewer than two samples at or after t0_s = {t0_s:g} s")
     t, d = t[after], d[after]
     a = d * UNITS[units]  # [m/s^2], positive decelerating
-    v = v0_mps - cumulative_trapezoid(a, t, initial=0.0)
-    x = cumulative_trapezoid(v, t, initial=0.0)
+    v, x = integrate(t, a, v0_mps)
     decel_g = a / STANDARD_GRAVITY
+    separation = int(separation_index(x[None, :], decel_g[None, :])[0])
 
     peak = int(np.argmax(decel_g))
     far = int(np.argmax(x))
@@ -346,8 +357,51 @@ def pulse_metrics(t_s, decel, v0_mps, *, units="g", t0_s=0.0, free_flight_m=0.06
         dynamic_crush_m=crush, dynamic_crush_time_s=float(t[far]), rebound_mps=rebound,
         restitution=rebound / v0_mps, olc_g=None if olc is None else olc / olc_gravity_mps2, olc_t1_s=t1,
         olc_t2_s=t2, esw_g=v0_mps ** 2 / (2.0 * STANDARD_GRAVITY * crush) if crush > 0 else None,
+        separation_crush_m=float(x[separation]),
+        separation_time_s=float(t[separation]) if decel_g[separation] <= 0 and far < t.size - 1 else None,
         history=history,
     )
+
+
+def integrate(t_s, decel_mps2, v0_mps):
+    """Velocity and displacement of a pulse from its start, by the trapezoid rule along the last axis.
+
+    Parameters
+    ----------
+    t_s : numpy.ndarray
+        (n,) times from t0. [s]
+    decel_mps2 : numpy.ndarray
+        (..., n) decelerations, positive slowing down. [m/s^2]
+    v0_mps : float or numpy.ndarray
+        Velocity at t0 (broadcast against the leading axes). [m/s]
+
+    Returns
+    -------
+    v, x : numpy.ndarray
+        (..., n) velocity [m/s] and displacement [m] from t0.
+    """
+    v0 = np.asarray(v0_mps, dtype=float)[..., None] if np.ndim(v0_mps) else v0_mps
+    v = v0 - cumulative_trapezoid(decel_mps2, t_s, initial=0.0, axis=-1)
+    return v, cumulative_trapezoid(v, t_s, initial=0.0, axis=-1)
+
+
+def separation_index(x_m, decel_g):
+    """Per row, the first sample at or after the largest displacement whose deceleration is <= 0 (else the last).
+
+    Parameters
+    ----------
+    x_m, decel_g : numpy.ndarray
+        (rows, n) displacements [m] and decelerations [g].
+
+    Returns
+    -------
+    numpy.ndarray
+        (rows,) sample indices.
+    """
+    n = x_m.shape[-1]
+    far = np.argmax(x_m, axis=-1)
+    after = (np.arange(n)[None, :] >= far[:, None]) & (decel_g <= 0.0)
+    return np.where(after.any(axis=-1), np.argmax(after, axis=-1), n - 1)
 
 
 def from_result(result, *, cfc=None, free_flight_m=0.065, restraint_m=0.235, olc_gravity_mps2=OLC_GRAVITY):

@@ -82,6 +82,31 @@ def grade(overall):
     return "poor"
 
 
+def _cache_dtw():
+    """Have dtwalign's compiled DTW kernels (which the rating's magnitude score runs) use numba's disk cache.
+
+    dtwalign compiles them with ``jit(nopython=True)`` and no ``cache=True``: every process paid about
+    10-30 s compiling them again. Each kernel is compiled once more from its own Python source, with the
+    cache, and put where dtwalign looks it up; the numbers are the same code's. Done once a process.
+    """
+    import importlib
+
+    import numba
+
+    # by module path: dtwalign's package namespace holds a function named dtw, not the module
+    backtrack, cost, dtw = (importlib.import_module(f"dtwalign.{name}") for name in ("backtrack", "cost", "dtw"))
+
+    if getattr(dtw, "_lms_cached", False):
+        return
+    helper = numba.njit(cache=True)(backtrack._get_local_path.py_func)
+    backtrack._get_local_path = helper  # the global _backtrack_jit's source resolves when it compiles
+    for module, name in ((cost, "_calc_cumsum_matrix_jit"), (backtrack, "_backtrack_jit")):
+        cached = numba.njit(cache=True)(getattr(module, name).py_func)
+        setattr(module, name, cached)
+        setattr(dtw, name, cached)
+    dtw._lms_cached = True
+
+
 def iso18571(t_s, reference, comparison, *, comparison_t_s=None, t_start_s=None, t_end_s=None):
     """Rate a comparison (simulated) curve against a reference (measured) curve by ISO/TS 18571.
 
@@ -104,6 +129,8 @@ def iso18571(t_s, reference, comparison, *, comparison_t_s=None, t_start_s=None,
     CurveRating
     """
     from objective_rating_metrics.rating import ISO18571  # loads numba's DTW: only when rating
+
+    _cache_dtw()
 
     t_ref, y_ref = _curve(t_s, reference, "reference")
     t_cmp, y_cmp = _curve(t_s if comparison_t_s is None else comparison_t_s, comparison, "comparison")

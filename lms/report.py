@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 from .layout import G
 from .result import BEYOND_LENGTH_WARNING
@@ -273,18 +274,45 @@ def crash_test_section(crash_test):
     masses = ", ".join(f"{m} {kg:.1f} kg ({100 * design['mass_fractions'][m]:.0f} %)"
                        for m, kg in design["masses_kg"].items())
     search = s["search"]
-    out.append(f"**The car and the fit.** The paper's four-mass topology; masses {masses} (the test mass split as the "
-               f"paper's Table 3); V0 {_num(design['v0_mps'])} m/s. Fitted by differential evolution "
+    vehicle = test.get("vehicle") or {}
+    if vehicle.get("residual_crush_m"):
+        out.append(f"**The vehicle** (the EV5 VEHICLE record): test mass {_num(vehicle['test_mass_kg'])} kg, curb mass "
+                   f"{_num(vehicle['curb_mass_kg'])} kg, wheelbase {_num(vehicle['wheelbase_m'])} m, length "
+                   f"{_num(vehicle['length_m'])} m; front to engine {_num(vehicle['front_to_engine_m'], 3)} m, to "
+                   f"firewall {_num(vehicle['front_to_firewall_m'], 3)} m (BX1 − BX2, BX1 − BX3); residual crush "
+                   f"across the front {', '.join(_num(1000 * v, 3) for v in vehicle['residual_crush_m'])} mm "
+                   f"(average {_num(vehicle['residual_crush_average_m'], 3)} m, maximum "
+                   f"{_num(vehicle['residual_crush_max_m'], 3)} m).\n")
+    w = s["weights"]
+    out.append(f"**The car and the fit.** Topology {search.get('topology')}; masses {masses} (the test mass split by "
+               f"the topology's own shares); V0 {_num(design['v0_mps'])} m/s; laws {s['options']['unloading']} "
+               f"unloading, {s['options']['bottoming']} bottoming. Fitted by differential evolution "
                f"({search['popsize']} per parameter, {search['generations']} generations, seed {search['seed']}, "
                f"{search['evaluations']} designs, {search['not_run']} not run): every member's λ (as shares summing to "
-               f"1), γ in [{search['gamma_bounds'][0]:g}, {search['gamma_bounds'][1]:g}] and the crush lengths, within "
-               "their bounds. Objective, over "
-               f"{1000 * s['window_s'][0]:g}–{1000 * s['window_s'][1]:g} ms: J = Σ w e / Σ w with e = RMS(simulated − "
-               "measured) / max|measured| (both CFC 60) and weights "
-               + ", ".join(f"{m} {w:g}" for m, w in s["weights"].items())
-               + "; a design with a member crushed past its length (|δ|max / L > 1) or more than 1 % of E0 absorbed "
-               f"beyond the lengths ranks below every one that keeps them. J {_num(s['start']['objective'])} (the "
-               f"paper's car, scaled, unfitted) → {_num(s['objective'])}.\n")
+               "1), γ, the crush lengths, the crush members' p and the clearances the bounds file names, within "
+               f"`{Path(search.get('bounds_file') or '').name}` (every bound below). Objective "
+               f"({s.get('objective_name', 'pulses')}), over {1000 * s['window_s'][0]:g}–{1000 * s['window_s'][1]:g} "
+               "ms: J = Σ w e / Σ w over the terms the test measures, weights "
+               + ", ".join(f"{m} {v:g}" for m, v in w.items())
+               + " (pulses: RMS(simulated − measured) / max|measured|, both CFC 60; ΔV and rebound: the difference "
+               "over V0; dynamic and residual crush: the relative difference); a design with a member crushed past "
+               "its length (|δ|max / L > 1) or more than 1 % of E0 absorbed beyond the lengths ranks below every one "
+               f"that keeps them. J {_num(s['start']['objective'])} (the start car, scaled, unfitted) → "
+               f"{_num(s['objective'])}.\n")
+    if s.get("terms"):
+        rows = [[k, _num(v["measured"]), _num(v["simulated"]), _num(v["error"]), _num(v["weight"])]
+                for k, v in s["terms"].items()]
+        out.append("The terms of J:\n\n" + _table(["term", "measured", "simulated", "error e", "weight"], rows) + "\n")
+    if s.get("targets"):
+        rows = [[t["target"], _num(t.get("measured")), _num(t["simulated"]), "met" if t["met"] else "**missed**"]
+                for t in s["targets"]]
+        out.append("The targets a fitted car is held to:\n\n" + _table(["target", "measured", "simulated", ""], rows)
+                   + "\n")
+    if s.get("bounds"):
+        rows = [[b["parameter"], b["applies_to"], _num(b["low"]), _num(b["high"]), _num(b["value"]),
+                 "**active**" if b["active"] else "", b["source"]] for b in s["bounds"]]
+        out.append("Every bound and whether it holds the fitted car:\n\n"
+                   + _table(["parameter", "applies to", "low", "high", "fitted", "", "source"], rows) + "\n")
     rows = [[m, _num(v["lambda"]), _num(v["crush_length_m"], 3), _num(v["elastic_range_m"], 3),
              _num(v["steady_force_N"] / 1000, 4), _num(v["peak_force_N"] / 1000, 4), f"{v['max_crush_ratio']:.3f}",
              _pct(v["energy_fraction"])] for m, v in s["parameters"]["members"].items()]
@@ -321,6 +349,31 @@ def crash_test_section(crash_test):
                    + _table(["speed [km/h]", "", "peak [g] (CFC 60)", "dynamic crush [m]", "zero velocity [ms]",
                              "rebound [m/s]", "KE at the end [E0]", "OLC [g]", "largest |δ|max / L",
                              "beyond L [E0]"], rows) + "\n")
+    if s.get("prediction_steps"):
+        st = s["prediction_steps"]
+        out.append(f"Largest step between adjacent predicted speeds: peak {_pct(st['peak_relative'])}, dynamic crush "
+                   f"{_pct(st['crush_relative'])}, restitution {_num(st['restitution'], 3)}; largest rise of "
+                   f"restitution with speed {_num(st['restitution_rise'], 3)} — "
+                   + ("smooth by the criterion (≤ 10 %, ≤ 10 %, ≤ 0.05, ≤ 0.02)." if st["smooth"] else
+                      "**not smooth** by the criterion (≤ 10 %, ≤ 10 %, ≤ 0.05, ≤ 0.02).") + "\n")
+    if s.get("topologies"):
+        rows = [[r["fit"], r["parameters"], _num(r["parameters_per_dof"], 3), _num(r["objective"]),
+                 _num(r["body_iso18571"], 3), _num(r["engine_iso18571"], 3),
+                 f"{_num(r['dynamic_crush_m'], 3)} / {_num(r['dynamic_crush_m_measured'], 3)}",
+                 f"{_num(r['rebound_mps'], 3)} / {_num(r['rebound_mps_measured'], 3)}",
+                 f"{_num(r['residual_crush_m'], 3)} / {_num(r['residual_crush_m_measured'], 3)}", r["targets_met"]]
+                for r in s["topologies"]]
+        out.append("**The topologies compared** on both tests, from the same defaults (simulated / measured):\n\n"
+                   + _table(["fit", "parameters", "per moving mass", "J", "body ISO", "engine ISO", "crush [m]",
+                             "rebound [m/s]", "residual [m]", "targets met"], rows) + "\n")
+    second = s.get("second_car")
+    if second:
+        out.append(f"**The second car**, NHTSA test {second['test']['number']} ({second['test'].get('title') or 'a pulse file'}, "
+                   f"{_num(second['test']['impact_speed_kmh'])} km/h, {_num(second['test']['test_mass_kg'])} kg; one "
+                   "rear-seat accelerometer, no EV5): body ISO/TS 18571 "
+                   f"{_num(second['iso18571']['body']['overall'], 3)}; "
+                   + "; ".join(f"{t['target']}: {'met' if t['met'] else '**missed**'}" for t in second["targets"])
+                   + ".\n")
     out.append("**What limits the fit.**\n\n" + "\n".join(f"- {line}" for line in s.get("limitations")
                                                           or limitations(s)) + "\n")
     for caption, path in crash_test.get("figures", {}).items():

@@ -267,33 +267,88 @@ def simulate_batch_accelerations(designs, masses, options=None):
     return _batch(designs, options, tuple(masses))
 
 
+def simulate_batch_fields(design, members, gamma, masses, options=None):
+    """`simulate_batch_accelerations` of designs that differ from one only in member fields and γ, as arrays.
+
+    For a search that draws thousands of candidates a generation: no `lms.Design` is built for
+    each; every row is checked against the rules of `lms.Member` and `lms.Design` at once (a row
+    that breaks one is not run and says why). Each row's results equal those of the design it
+    stands for, bit for bit (the same tables, the same batch).
+
+    Parameters
+    ----------
+    design : lms.Design
+        The topology, masses, V0 and every member field not given.
+    members : dict
+        ``{field: (n, n_members) array}`` for fields of ``crush_length_m``, ``p``, ``q``, ``s``,
+        ``energy_index``, ``clearance_m`` (units as on `lms.Member`).
+    gamma : array_like
+        (n,) tolerance factors.
+    masses : sequence of str
+        Ids of moving masses whose acceleration to keep.
+    options : lms.Options, optional
+
+    Returns
+    -------
+    summary, t_s, accelerations
+        As `simulate_batch_accelerations`.
+    """
+    from .sweep import MEMBER_FIELDS, _Batch, _design_problems
+
+    gamma = np.asarray(gamma, dtype=float)
+    n = gamma.size
+    fields = {f: np.tile(np.array([getattr(m, f) for m in design.members], dtype=float), (n, 1)) for f in MEMBER_FIELDS}
+    for field, values in members.items():
+        if field not in fields:
+            raise KeyError(f"unknown member field {field!r}; known: {', '.join(MEMBER_FIELDS)}")
+        values = np.asarray(values, dtype=float)
+        if values.shape != (n, len(design.members)):
+            raise ValueError(f"members[{field!r}] has shape {values.shape}, expected {(n, len(design.members))}")
+        fields[field] = np.ascontiguousarray(values)
+    mass = np.tile(np.array([m.mass_kg for m in design.masses], dtype=float), (n, 1))
+    v0 = np.full(n, float(design.v0_mps))
+    reasons = _design_problems(design, fields, mass, v0, gamma)
+    batch = _Batch(fields, mass, v0, gamma, reasons, np.array([not r for r in reasons], dtype=bool))
+    return _run_batch(design, batch, n, np.full(n, design.initial_energy_j), np.full(n, design.contact_loss_j),
+                      options, tuple(masses), ["; ".join(r) if r else "" for r in reasons])
+
+
 def _batch(designs, options, keep):
-    options = Options() if options is None else options
     designs = list(designs)
     if not designs:
         raise ValueError("simulate_batch needs at least one design")
     first = designs[0]
     signature = _signature(first)
+    for i, design in enumerate(designs):
+        if _signature(design) != signature:
+            raise ValueError(f"design {i} has another topology than design 0: a batch shares masses and members")
+    from .sweep import _Batch
+
+    e0, contact = (np.array([getattr(d, a) for d in designs], dtype=float)
+                   for a in ("initial_energy_j", "contact_loss_j"))
+    return _run_batch(first, _Batch.of_designs(designs), len(designs), e0, contact, options, keep,
+                      [""] * len(designs))
+
+
+def _run_batch(first, batch, n, e0, contact, options, keep, failure):
+    """The batch of `n` designs of `first`'s topology given as arrays (`lms.sweep._Batch`)."""
+    options = Options() if options is None else options
     free, _, _ = first.topology()
     moving = [first.masses[i].id for i in free]
     for mass_id in keep:
         if mass_id not in moving:
             raise KeyError(f"unknown moving mass {mass_id!r}; known: {', '.join(moving)}")
-    for i, design in enumerate(designs):
-        if _signature(design) != signature:
-            raise ValueError(f"design {i} has another topology than design 0: a batch shares masses and members")
-    P, failure = _tables(first, designs, options)
-    mass = np.array([[m.mass_kg for m in d.masses] for d in designs], dtype=float)[:, free]
+    P, failure = _tables(first, batch, options, failure)
+    mass = batch.mass[:, free]
     ran = np.array([not f for f in failure])
-    v0, e0, contact = (np.array([getattr(d, a) for d in designs], dtype=float)
-                       for a in ("v0_mps", "initial_energy_j", "contact_loss_j"))
+    v0 = batch.v0
     nm, nf = len(first.members), int(sum(not m.at_barrier for m in first.masses))
     rows = options.n_steps // options.record_every + 1
-    out = {"scalars": np.full((len(designs), layout.N_SCALARS), np.nan),
-           "members": np.full((len(designs), nm, layout.N_MEMBER_SUMMARY), np.nan),
-           "v_min": np.full((len(designs), nf), np.nan), "v_end": np.full((len(designs), nf), np.nan)}
+    out = {"scalars": np.full((n, layout.N_SCALARS), np.nan),
+           "members": np.full((n, nm, layout.N_MEMBER_SUMMARY), np.nan),
+           "v_min": np.full((n, nf), np.nan), "v_end": np.full((n, nf), np.nan)}
     if keep:
-        out["accelerations"] = np.full((len(designs), rows, len(keep)), np.nan)
+        out["accelerations"] = np.full((n, rows, len(keep)), np.nan)
     if ran.any():
         _, rear, front = first.topology()
         done = run_arrays(P[ran], mass[ran], rear, front, v0[ran], e0[ran], contact[ran], options,
@@ -310,11 +365,13 @@ def _batch(designs, options, keep):
     return summary, t, {m: out["accelerations"][:, :, k] for k, m in enumerate(keep)}
 
 
-def _tables(first, designs, options):
-    """The member tables of designs of one topology, built at once, and why a design may not run.
+def _tables(first, batch, options, failure=None):
+    """The member tables of a batch of one topology, built at once, and why a design may not run.
 
     Each table equals `member_table` of its design bit for bit; a design whose step is too coarse
     for an explicit law (`step_limits`, computed for all at once) gets `check_step`'s message.
+    Rows that break a rule of the design (`failure` not empty) get a table too, but are not run.
+    `batch`: a `lms.sweep._Batch`, or explicit designs.
 
     Returns
     -------
@@ -325,11 +382,14 @@ def _tables(first, designs, options):
     """
     from .sweep import _Batch, _law_limits, _member_tables
 
-    batch = _Batch.of_designs(designs)
-    rows = np.arange(len(designs))
-    P, fs, fp = _member_tables(first, batch, rows, options)
-    failure = [""] * len(designs)
-    for law, limit in _law_limits(first, batch, rows, options, P, fs, fp).items():
+    if not isinstance(batch, _Batch):  # explicit designs (each valid already)
+        batch = _Batch.of_designs(list(batch))
+    failure = [""] * len(batch.v0) if failure is None else list(failure)
+    rows = np.arange(len(failure))
+    with np.errstate(all="ignore"):  # a row that breaks a rule may divide by zero: it is not run
+        P, fs, fp = _member_tables(first, batch, rows, options)
+        limits = _law_limits(first, batch, rows, options, P, fs, fp)
+    for law, limit in limits.items():
         for i in np.flatnonzero(options.dt_s > limit):
             failure[i] = failure[i] or too_coarse(options, law, float(limit[i]))
     return P, failure

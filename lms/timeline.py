@@ -369,23 +369,38 @@ def has_blueprint(path):
     return bool(RrdReader(str(path)).blueprints())
 
 
-def viewer_command(path, web=False, bind="127.0.0.1"):
+def free_port(bind="127.0.0.1"):
+    """A TCP port free on `bind` now (the system's pick for port 0); a busy default cannot then block a viewer."""
+    import socket
+
+    family = socket.AF_INET6 if ":" in str(bind) else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as probe:
+        probe.bind((str(bind), 0))
+        return int(probe.getsockname()[1])
+
+
+def viewer_command(path, web=False, bind="127.0.0.1", port=None, web_port=None):
     """The command that opens a recording in the Rerun viewer (native, or served to a browser).
 
-    The web viewer's servers listen on `bind` (rerun's own default is every interface, 0.0.0.0).
+    Every server the viewer starts listens on `bind` (rerun's own default is every interface,
+    0.0.0.0), on `port` (its gRPC server) and, with `web`, `web_port` (the page); each defaults to
+    a port free now (`free_port`), not rerun's fixed 9876 and 9090, which another viewer may hold.
     """
-    command = [sys.executable, "-m", "rerun"]
+    port = free_port(bind) if port is None else int(port)
+    command = [sys.executable, "-m", "rerun", "--bind", str(bind), "--port", str(port)]
     if web:
-        command += ["--web-viewer", "--bind", str(bind)]
+        web_port = free_port(bind) if web_port is None else int(web_port)
+        command += ["--web-viewer", "--web-viewer-port", str(web_port)]
     return command + [str(path)]
 
 
-def view(path, web=False, bind="127.0.0.1"):
+def view(path, web=False, bind="127.0.0.1", port=None, web_port=None):
     """Open a recording in the Rerun viewer; return its exit status.
 
     The viewer runs in a process group of its own, which is killed when this call ends, however
     it ends (SIGINT, SIGTERM, an exception): rerun's web viewer spawns servers that would
-    otherwise outlive it and keep their ports.
+    otherwise outlive it and keep their ports. `bind`, `port` and `web_port` as in
+    `viewer_command`.
 
     Raises
     ------
@@ -400,7 +415,11 @@ def view(path, web=False, bind="127.0.0.1"):
     if not web and sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise RuntimeError(f"no display for the native Rerun viewer here; use `lms view --web {path}` to serve it "
                            "to a browser, or open the file on a machine with a screen")
-    child = subprocess.Popen(viewer_command(path, web, bind), start_new_session=True)
+    command = viewer_command(path, web, bind, port, web_port)
+    if web:
+        page = command[command.index("--web-viewer-port") + 1]
+        print(f"Rerun web viewer: http://{bind}:{page} (Ctrl-C stops it)", file=sys.stderr)
+    child = subprocess.Popen(command, start_new_session=True)
 
     def stop(signum, frame):
         raise SystemExit(128 + signum)

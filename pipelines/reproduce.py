@@ -50,6 +50,8 @@ ANSI = re.compile(r"\x1b\[[0-9;]*m")
 
 def runs(options):
     """The notebook runs of the pipeline: (name, notebook, parameters, kind)."""
+    from lms.fit import FIT_OPTIONS as fit_laws
+
     common = {"unloading": options.unloading, "bottoming": options.bottoming, "two_way": options.two_way,
               "t_end_s": options.t_end_s, "dt_s": options.dt_s}
     return [
@@ -62,14 +64,15 @@ def runs(options):
                                   "options": {"unloading": options.unloading, "bottoming": options.bottoming,
                                               "two_way": options.two_way, "t_end_s": options.t_end_s}}),
         # the fit at `lms fit`'s default budget (about a minute): the report's numbers are `lms fit --json`'s
-        ("crash-test", "crash-test.ipynb", {"unloading": options.unloading, "bottoming": options.bottoming,
-                                            "two_way": options.two_way, "t_end_s": options.t_end_s,
+        # the fit's own laws (lms.fit.FIT_OPTIONS, as `lms fit`), the study's crash duration
+        ("crash-test", "crash-test.ipynb", {"unloading": fit_laws.unloading, "bottoming": fit_laws.bottoming,
+                                            "two_way": fit_laws.two_way, "t_end_s": options.t_end_s,
                                             "popsize": CRASH_TEST_BUDGET["popsize"],
                                             "maxiter": CRASH_TEST_BUDGET["maxiter"], "seed": 0}),
     ]
 
 
-CRASH_TEST_BUDGET = {"popsize": 8, "maxiter": 150}  # = lms fit's defaults (a test holds them equal)
+CRASH_TEST_BUDGET = {"popsize": 6, "maxiter": 450}  # = lms fit's defaults (a test holds them equal)
 
 
 def lambda_sensitivity(options):
@@ -301,6 +304,7 @@ FIGURE_CAPTIONS = {
 CRASH_TEST_FIGURES = {
     "Crash test: measured (black) and fitted pulses of body and engine, CFC 60": "crash-test/fit_overlay.png",
     "Crash test: predictions of the fitted car at other speeds (not measured)": "crash-test/predictions.png",
+    "Second crash test: measured (black) and fitted body pulse": "crash-test/fit_overlay_second.png",
     "Crash test: raw and filtered rear-seat crossmember channels": "crash-test/channels_body.png",
 }
 

@@ -1,6 +1,7 @@
 """The benchmark scripts run end to end on a small problem (their numbers are not asserted:
 tests never assert on wall time; this keeps the scripts from rotting)."""
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -18,7 +19,13 @@ def _run(*argv):
 def test_kernel_speed_prints_its_ratios_against_the_baseline():
     out = _run("benchmarks/kernel_speed.py", "--unloading", "elastic", "--rounds", "1", "--designs", "8",
                "--no-growth")
-    assert "RHS calls" in out and "peak 30.204 g (kernel 30.204 g)" in out
+    # the baseline is the same model on another integrator: its peak agrees with the kernel's to the
+    # tolerance test_baseline holds it to, not to printed digits (the solver's path varies with the CPU)
+    found = re.search(r"(\d+) RHS calls .*peak ([\d.]+) g \(kernel ([\d.]+) g\)", out)
+    assert found, out
+    baseline_peak, kernel_peak = float(found[2]), float(found[3])
+    assert int(found[1]) > 0 and 25.0 < kernel_peak < 35.0
+    assert abs(baseline_peak - kernel_peak) <= 1e-3 * kernel_peak
     for line in ("lms.simulate, summary only", "lms.simulate, history frame read", "lms.simulate_batch of 8"):
         assert line in out and "(target" in out.split(line)[1].splitlines()[0]
 

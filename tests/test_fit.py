@@ -26,17 +26,17 @@ def camry():
 
 @pytest.fixture(scope="module")
 def fitted(camry):
-    return fit.fit_test(camry, options=OPTIONS, seed=1, **BUDGET)
+    return fit.fit_test(camry, topology="paper", options=OPTIONS, seed=1, **BUDGET)
 
 
 def test_the_fit_is_reproducible_for_a_seed(camry, fitted):
-    again = fit.fit_test(camry, options=OPTIONS, seed=1, **BUDGET)
+    again = fit.fit_test(camry, topology="paper", options=OPTIONS, seed=1, **BUDGET)
     assert again.design == fitted.design
     assert again.objective == fitted.objective
     pd.testing.assert_frame_equal(again.parameters, fitted.parameters)
     pd.testing.assert_frame_equal(again.generations.drop(columns="elapsed_s"),
                                   fitted.generations.drop(columns="elapsed_s"))
-    other = fit.fit_test(camry, options=OPTIONS, seed=2, **BUDGET)
+    other = fit.fit_test(camry, topology="paper", options=OPTIONS, seed=2, **BUDGET)
     assert other.design != fitted.design  # the seed matters: the test above can fail
 
 
@@ -68,8 +68,20 @@ def test_the_design_re_simulated_gives_the_scores_and_metrics_it_reports(camry, 
         inside = (measured.index >= 0) & (measured.index <= T_END + 1e-12)
         seen = pulse_metrics(measured.index[inside], measured[mass][inside], camry.impact_speed_mps)
         assert seen.to_dict() == fitted.comparison.metrics[mass]["measured"].to_dict()
-    errors = fitted.comparison.errors
-    assert fitted.objective == pytest.approx(0.8 * errors["body"] + 0.2 * errors["engine"], rel=1e-12)
+    # J by hand from its terms: the whole-crash objective's weights, over the terms the test measures
+    errors, w = fitted.comparison.errors, fit.OBJECTIVES["whole"]
+    assert set(errors) == set(w)  # the Camry measures every term: body, engine, ΔV, crush, rebound, residual
+    assert fitted.objective == pytest.approx(sum(w[k] * errors[k] for k in w) / sum(w.values()), rel=1e-12)
+    terms = fitted.comparison.terms
+    body = fitted.comparison.metrics["body"]
+    assert terms.loc["dynamic_crush", "simulated"] == body["simulated"].dynamic_crush_m
+    assert terms.loc["rebound", "simulated"] == body["simulated"].rebound_mps
+    assert terms.loc["residual_crush", "simulated"] == body["simulated"].separation_crush_m
+    assert terms.loc["residual_crush", "measured"] == pytest.approx(np.mean([0.380, 0.466, 0.511, 0.518, 0.489, 0.370]))
+    assert errors["dynamic_crush"] == pytest.approx(abs(body["simulated"].dynamic_crush_m - body["measured"].dynamic_crush_m)
+                                                    / body["measured"].dynamic_crush_m, rel=1e-12)
+    assert errors["rebound"] == pytest.approx(abs(body["simulated"].rebound_mps - body["measured"].rebound_mps)
+                                              / camry.impact_speed_mps, rel=1e-12)
 
 
 def test_members_stay_inside_their_lengths(fitted):
@@ -99,14 +111,24 @@ def test_the_fitted_parameters_are_the_designs(fitted, camry):
         assert row.fitted == d.member(row.member).crush_length_m and row.low <= row.fitted <= row.high
     for row in p[p.parameter == "lambda"].itertuples():
         assert row.fitted == d.member(row.member).energy_index
-    assert fit.GAMMA_BOUNDS[0] <= d.gamma <= fit.GAMMA_BOUNDS[1]
+    bounds = fitted.comparison.bounds.set_index(["parameter", "applies_to"])
+    assert bounds.loc[("gamma", "all"), "low"] <= d.gamma <= bounds.loc[("gamma", "all"), "high"]
+    for row in p[p.parameter == "p"].itertuples():  # crush members are plastic: p within the bounds file's range
+        assert row.fitted == d.member(row.member).p and 0.02 <= row.fitted <= 0.20
+        assert d.member(row.member).q >= row.fitted
+    for m in ("engine_mount", "transmission_mount"):  # mounts are short
+        assert d.member(m).crush_length_m <= 0.10
+    for row in bounds.loc["path_length_m"].itertuples():  # every chain within the car's room, from the EV5
+        assert row.value <= row.high + 1e-9
+    assert bounds.loc[("path_length_m", "body: sheet_metal"), "high"] == pytest.approx(1.365)
+    assert bounds.loc[("path_length_m", "engine: radiator"), "high"] == pytest.approx(0.633)
     assert sum(m.mass_kg for m in d.masses) == pytest.approx(camry.test_mass_kg, rel=1e-12)
     assert [m.mass_kg / camry.test_mass_kg for m in d.masses] == pytest.approx([0.75, 0.17, 0.07, 0.01], rel=1e-12)
 
 
 def test_only_the_members_asked_for_are_fitted(camry):
     start = fit.car_design(camry)
-    found = fit.fit_test(camry, options=OPTIONS, members=["sheet_metal", "radiator", "front_frame"],
+    found = fit.fit_test(camry, topology="paper", options=OPTIONS, members=["sheet_metal", "radiator", "front_frame"],
                          lengths=["radiator"], popsize=2, maxiter=1, seed=0)
     for member in start.members:
         got = found.design.member(member.id)
@@ -116,7 +138,8 @@ def test_only_the_members_asked_for_are_fitted(camry):
             assert got.crush_length_m == member.crush_length_m
     # the fitted λ share what the others leave: Σλ = 1 (eq. 16), whatever the start design's sum (1.018)
     assert sum(m.energy_index for m in found.design.members) == pytest.approx(1.0, abs=1e-12)
-    assert list(found.parameters["parameter"]) == ["lambda"] * 3 + ["gamma", "crush_length_m"]
+    crush = [m.id for m in start.members if not m.two_way]  # p: every one-way member, from the bounds file
+    assert list(found.parameters["parameter"]) == ["lambda"] * 3 + ["gamma", "crush_length_m"] + ["p"] * len(crush)
 
 
 def test_the_fitted_dataset_loads_and_runs_through_the_cli(fitted, tmp_path, capsys):
@@ -138,7 +161,16 @@ def test_lms_fit_json_prints_parameters_scores_and_metrics(tmp_path, capsys):
                      "--out", str(out_dir), "--json"]) == 0
     captured = capsys.readouterr()
     summary = json.loads(captured.out)
-    assert set(summary["parameters"]["members"]) == set(fit.car_design(NHTSA_10146).member_ids)
+    assert set(summary["parameters"]["members"]) == set(fit.start_design().member_ids)  # fwd-transverse
+    assert summary["search"]["topology"] == "fwd-transverse" and summary["objective_name"] == "whole"
+    assert summary["options"]["unloading"] == "elastic" and summary["options"]["bottoming"] == "elastic"
+    assert summary["test"]["vehicle"]["residual_crush_average_m"] == pytest.approx(0.455667, abs=1e-6)
+    assert {b["parameter"] for b in summary["bounds"]} == {"gamma", "crush_length_m", "p", "clearance_m",
+                                                            "path_length_m"}
+    assert all(isinstance(b["active"], bool) for b in summary["bounds"])
+    assert {t["target"] for t in summary["targets"]} == {"body ISO/TS 18571 >= 0.80", "dynamic crush within 5 %",
+                                                         "rebound within 0.5 m/s", "residual crush within 15 %"}
+    assert set(summary["terms"]) == set(fit.OBJECTIVES["whole"])
     for values in summary["parameters"]["members"].values():
         assert {"lambda", "crush_length_m", "steady_force_N", "max_crush_ratio"} <= set(values)
     assert isinstance(summary["parameters"]["gamma"], float)
@@ -150,7 +182,9 @@ def test_lms_fit_json_prints_parameters_scores_and_metrics(tmp_path, capsys):
                 set(summary["metrics"][mass][side])
     assert summary["window_s"] == [0.0, 0.08]
     assert f"wrote {out_dir / 'masses.csv'}" in captured.err and f"wrote {out_dir / 'fit.json'}" in captured.err
-    assert cli.main(["run", "--dataset", str(out_dir), "--mode", "fitted", "--t-end", "0.08", "--json"]) == 0
+    laws = ["--unloading", "elastic", "--bottoming", "elastic", "--two-way", "prandtl"]  # the fit's, as its closing line says
+    assert f"lms run --dataset {out_dir} --mode fitted {' '.join(laws)}" in captured.err
+    assert cli.main(["run", "--dataset", str(out_dir), "--mode", "fitted", "--t-end", "0.08", *laws, "--json"]) == 0
     assert json.loads(capsys.readouterr().out) == summary["result"]  # the fitted car, as `lms run` runs it
     assert cli.main(["fit", "--test", str(NHTSA_10146), "--t-end", "0.08", "--popsize", "1", "--maxiter", "1"]) == 0
     table = capsys.readouterr().out
@@ -175,11 +209,28 @@ def test_the_cli_the_pipeline_and_the_notebook_state_the_fits_defaults():
     parameters = {}
     exec(next(c.source for c in nb.cells if "parameters" in c.metadata.get("tags", [])), parameters)
     assert (parameters["popsize"], parameters["maxiter"], parameters["seed"]) == (fit.POPSIZE, fit.MAXITER, 0)
-    assert parameters["speeds_kmh"] == list(fit.PREDICTION_SPEEDS_KMH)
-    assert fit.WEIGHTS == {"body": 0.8, "engine": 0.2} and "0.8 e_body + 0.2 e_engine" in cli.FIT_OBJECTIVE
-    assert f"[{fit.GAMMA_BOUNDS[0]:g}, {fit.GAMMA_BOUNDS[1]:g}]" in cli.FIT_OBJECTIVE
-    assert f"[{fit.LENGTH_BOUNDS[0]:g}, {fit.LENGTH_BOUNDS[1]:g}] m" in cli.FIT_OBJECTIVE
-    assert f"{fit.CONSTRAINT_FLOOR:g} + {fit.PENALTY:g} * sum(violations)" in cli.FIT_OBJECTIVE
+    assert parameters["speeds_kmh"] == list(fit.PREDICTION_RANGE_KMH)
+    assert parameters["topologies"][0] == fit.DEFAULT_TOPOLOGY
+    low, high, step = fit.PREDICTION_RANGE_KMH
+    assert parser.parse_args(["predict", "--dataset", "x"]).speeds == \
+        f"{low:g}:{high:g}:{step:g}"
+    text = " ".join(cli.FIT_OBJECTIVE.split())
+    w = fit.OBJECTIVES["whole"]
+    assert (f"J = ({w['body']:.1f} e_body + {w['engine']:g} e_engine + {w['delta_v']:g} e_dv + "
+            f"{w['dynamic_crush']:.1f} e_crush + {w['rebound']:.1f} e_rebound + {w['residual_crush']:g} "
+            "e_residual)") in text
+    assert "J = 0.8 e_body + 0.2 e_engine" in text and fit.OBJECTIVES["pulses"] == {"body": 0.8, "engine": 0.2}
+    assert f"{fit.CONSTRAINT_FLOOR:g} + {fit.PENALTY:g} * sum(violations)" in text
+    from lms import bounds
+
+    rows = {(b.parameter, b.applies_to): b for b in bounds.read_bounds("physical").rows}
+    length, mount, p = rows[("crush_length_m", "crush")], rows[("crush_length_m", "mount")], rows[("p", "crush")]
+    assert (f"lengths {length.low:.2f}-{length.high:.1f} m, mounts {mount.low:.2f}-{mount.high:.2f} m, "
+            f"p {p.low:.2f}-{p.high:.2f}") in text
+    legacy = {(b.parameter, b.applies_to): b for b in bounds.read_bounds("legacy").rows}
+    assert f"lengths {legacy[('crush_length_m', 'all')].low:g}-{legacy[('crush_length_m', 'all')].high:g} m" in text
+    assert args.topology == fit.DEFAULT_TOPOLOGY and args.unloading == fit.FIT_OPTIONS.unloading
+    assert args.bottoming == fit.FIT_OPTIONS.bottoming and args.bounds == "physical" and args.objective == "whole"
 
 
 @pytest.fixture
@@ -190,20 +241,38 @@ def no_engine(tmp_path):
     return copy
 
 
-def test_a_test_without_the_needed_channels_is_one_clear_error(no_engine, capsys, tmp_path):
-    with pytest.raises(fit.FitError, match=r"lacks the channel 'TOP OF ENGINE X' of the engine pulse.*v10146\.095"):
-        fit.fit_test(no_engine, options=OPTIONS, **BUDGET)
-    assert cli.main(["fit", "--test", str(no_engine), "--out", str(tmp_path / "never"), "--json"]) == 2
+@pytest.fixture
+def no_body(tmp_path):
+    copy = tmp_path / "nhtsa-10146-no-body"
+    shutil.copytree(NHTSA_10146, copy)
+    (copy / "v10146.093").unlink()
+    return copy
+
+
+def test_a_test_without_an_engine_channel_fits_the_body_alone(no_engine):
+    found = fit.fit_test(no_engine, topology="paper", options=OPTIONS, **BUDGET)
+    assert list(found.comparison.ratings) == ["body"] and "engine" not in found.comparison.weights
+    assert found.settings["channels"] == {"body": fit.CHANNELS["body"]}
+
+
+def test_a_test_without_the_body_channels_is_one_clear_error(no_body, capsys, tmp_path):
+    with pytest.raises(fit.FitError, match=r"lacks the channel 'LEFT REAR SEAT CROSSMEMBER X' of the body pulse"):
+        fit.fit_test(no_body, options=OPTIONS, **BUDGET)
+    assert cli.main(["fit", "--test", str(no_body), "--out", str(tmp_path / "never"), "--json"]) == 2
     captured = capsys.readouterr()
     assert captured.out == ""
     lines = captured.err.strip().splitlines()
-    assert len(lines) == 1 and "TOP OF ENGINE X" in lines[0] and lines[0].startswith("lms: error: ")
+    assert len(lines) == 1 and "LEFT REAR SEAT CROSSMEMBER X" in lines[0] and lines[0].startswith("lms: error: ")
     assert not (tmp_path / "never").exists()
 
 
 @pytest.mark.parametrize("args, expected", [
     (["--test", "no/such/folder"], "no/such/folder: expected a folder holding an NHTSA .EV5 header"),
-    (["--test", str(NHTSA_10146), "--popsize", "0"], "--popsize = 0: expected an integer >= 1"),
+    (["--test", str(NHTSA_10146), "--popsize", "0"], "--popsize = 0: expected an integer from 1 to 1,000"),
+    (["--test", str(NHTSA_10146), "--popsize", "1000000000"], "--popsize = 1000000000: expected an integer from 1"),
+    (["--test", str(NHTSA_10146), "--topology", "tricycle"], "topology = 'tricycle': expected one of"),
+    (["--test", str(NHTSA_10146), "--objective", "vibes"], "--objective = vibes: expected one of whole, pulses"),
+    (["--test", str(NHTSA_10146), "--mass", "1000"], "--mass: expected only with --pulse"),
     (["--test", str(NHTSA_10146), "--maxiter", "many"], "--maxiter = many: expected an integer"),
     (["--test", str(NHTSA_10146), "--members", "wing"], "--members = wing: expected comma-separated member ids"),
     (["--test", str(NHTSA_10146), "--lengths", "torque_box,spoiler"], "--lengths = torque_box,spoiler: expected"),
@@ -294,23 +363,29 @@ def test_limitations_are_drawn_from_the_numbers(fitted):
     summary = fitted.summary()
     rows = fit.records(fitted.predictions())
     fit_row = next(r for r in rows if r["kind"] == "fit")
-    e_fit = fit_row["rebound_mps"] / fit_row["v0_mps"]
-    calm = dict(fit_row, kind="prediction", speed_kmh=30.0, v0_mps=30 / 3.6, rebound_mps=e_fit * 30 / 3.6,
-                max_crush_ratio=0.5, beyond_length_energy_fraction=0.0)
-    bouncy = dict(calm, speed_kmh=20.0, v0_mps=20 / 3.6, rebound_mps=(e_fit + 0.2) * 20 / 3.6,
-                  kinetic_energy_fraction_end=0.25)
+    calm = dict(fit_row, kind="prediction", speed_kmh=30.0, v0_mps=30 / 3.6, max_crush_ratio=0.5,
+                beyond_length_energy_fraction=0.0)
     crushed = dict(calm, speed_kmh=90.0, v0_mps=25.0, max_crush_ratio=1.3, most_crushed="radiator",
                    beyond_length_energy_fraction=0.04)
-    plain = fit.limitations({**summary, "predictions": [fit_row, calm]})
-    assert not [s for s in plain if s.startswith("Predictions")]
-    lines = fit.limitations({**summary, "predictions": [fit_row, calm, bouncy, crushed]})
-    said = " ".join(lines)
-    assert f"at 20 km/h the car rebounds at {bouncy['rebound_mps']:.2f} m/s" in said and "25 % of E0" in said
-    assert "at 30 km/h the car rebounds" not in said
-    assert "at 90 km/h the radiator is crushed to 1.30 L (4.0 % of E0 beyond the lengths)" in said
+    plain = " ".join(fit.limitations({**summary, "predictions": [fit_row, calm]}))
+    assert "bottoms out" not in plain and "Predictions over 30–57.09 km/h" in plain
+    said = " ".join(fit.limitations({**summary, "predictions": [fit_row, calm, crushed]}))
+    assert "From 90 km/h a member bottoms out (at 90 km/h the radiator to 1.30 L, 4.0 % of E0 beyond" in said
+    # members ranked by the energy they give back, then every member's share of E0 absorbed
+    members = summary["parameters"]["members"]
+    first = max(members, key=lambda m: members[m]["returned_energy_fraction"])
+    assert (f"Energy returned (largest work during the crash less the work at the end, share of E0): {first} "
+            f"{100 * members[first]['returned_energy_fraction']:.1f} %") in said
+    assert "offset or oblique loading" in said and "strain-rate effects" in said and "the occupant" in said
     body = fitted.ratings["body"]
+    lines = fit.limitations(summary)
     assert lines[0].startswith(f"The fitted body pulse rates {body.overall:.3f} ({body.grade})")
     weakest = min(fit.SUBSCORES, key=lambda k: getattr(body, k))
     assert f"Body: its weakest sub-score is {weakest} ({getattr(body, weakest):.3f};" in said
-    at_bound = dict(summary, parameters=dict(summary["parameters"], gamma=fit.GAMMA_BOUNDS[1]))
-    assert f"γ = {fit.GAMMA_BOUNDS[1]:.3g}" in " ".join(fit.limitations(at_bound))
+    targets = next(line for line in lines if line.startswith("Targets: "))
+    for target in fitted.comparison.targets():
+        assert f"{target['target']}: {'met' if target['met'] else 'MISSED'}" in targets
+    gamma = next(b for b in summary["bounds"] if b["parameter"] == "gamma")
+    at_bound = dict(summary, bounds=[dict(gamma, value=gamma["high"], active=True)])
+    assert f"gamma of all = {gamma['high']:.3g} (range {gamma['low']:g}–{gamma['high']:g})" in \
+        " ".join(fit.limitations(at_bound))

@@ -47,10 +47,10 @@ def test_results_folder_is_complete(two_runs):
     assert "study-normal/force_paths.png" in figures and "comparison/force_paths_reversed.png" in figures
     for name in ("variant_claims", "sensitivity", "variants_body_acceleration_normal", "variants_kinetic_reversed"):
         assert f"variants/{name}.png" in figures
-    for name in ("channels_body", "channels_engine", "fit_overlay", "predictions"):
+    for name in ("channels_body", "channels_engine", "fit_overlay", "fit_overlay_second", "predictions"):
         assert f"crash-test/{name}.png" in figures
     for table in ("claims.csv", "variants-variants.csv", "variants-sensitivity.csv", "comparison-claims.csv",
-                  "crash-test-predictions.csv"):
+                  "crash-test-predictions.csv", "crash-test-topologies.csv"):
         assert (out / "tables" / table).is_file()
     assert sorted(p.name for p in (out / "recordings").iterdir()) == [
         "crash-test.rrd", "normal-vs-reversed.rrd", "normal.rrd", "reversed.rrd"]
@@ -94,7 +94,9 @@ def test_crash_test_summary_equals_lms_fit_json(two_runs, capsys, pipeline):
     assert cli_main(["fit", "--test", str(ROOT / "data" / "nhtsa-10146"), "--t-end", repr(options.t_end_s),
                      "--popsize", str(budget["popsize"]), "--maxiter", str(budget["maxiter"]), "--json"]) == 0
     printed = json.loads(capsys.readouterr().out)
-    assert {k: v for k, v in written.items() if k not in ("predictions", "limitations")} == printed
+    extras = ("predictions", "prediction_steps", "limitations", "topologies", "second_car")  # the notebook's own
+    assert {k: v for k, v in written.items() if k not in extras} == printed
+    assert len(written["topologies"]) == 4 and written["second_car"]["test"]["number"] == "2320"
 
 
 def test_second_run_reproduces_the_first(two_runs):
@@ -225,7 +227,6 @@ def test_stale_staging_folders_are_removed_and_live_ones_kept(tmp_path, pipeline
 
 
 def test_next_run_removes_what_a_killed_run_left(tmp_path, pipeline):
-    import os
     import socket
 
     owner = {"pid": _dead_pid(), "host": socket.gethostname(), "boot_id": pipeline._boot_id(), "start_ticks": 1}
@@ -234,4 +235,3 @@ def test_next_run_removes_what_a_killed_run_left(tmp_path, pipeline):
     with pytest.raises(pipeline.PipelineError):
         pipeline.build(tmp_path / "results", lms.Options(t_end_s=0.01), log=lambda *a, **k: None, steps=steps)
     assert not left.exists() and list(tmp_path.iterdir()) == []
-    assert os.getpid()  # the test's own process was never the owner

@@ -94,7 +94,13 @@ def test_view_without_display_says_what_to_do(tmp_path, capsys, monkeypatch):
     assert "lms view --web" in capsys.readouterr().err
     assert cli_main(["view", str(tmp_path / "missing.rrd")]) == 2
     assert "no recording at" in capsys.readouterr().err
-    assert timeline.viewer_command(path, web=True)[-4:] == ["--web-viewer", "--bind", "127.0.0.1", str(path)]
+    command = timeline.viewer_command(path, web=True)
+    assert command[command.index("--bind") + 1] == "127.0.0.1" and command[-1] == str(path)
+    ports = [int(command[command.index(flag) + 1]) for flag in ("--port", "--web-viewer-port")]
+    assert all(p > 0 for p in ports) and ports[0] != ports[1]
+    native = timeline.viewer_command(path, port=5555)
+    assert native[native.index("--bind") + 1] == "127.0.0.1" and native[native.index("--port") + 1] == "5555"
+    assert "--web-viewer" not in native
 
 
 @pytest.mark.parametrize("stop", [signal.SIGTERM, signal.SIGINT])
