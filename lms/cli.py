@@ -514,6 +514,12 @@ def _sweep(args):
     if args.n is None and args.sampler != "factorial":
         raise CliError(f"--n is required with --sampler {args.sampler}")
     _outputs([("--out", args.out, True)])
+    if args.scheduler is not None:  # an optional extra: named before anything is read or written
+        import importlib.util
+
+        if importlib.util.find_spec("distributed") is None:
+            raise CliError(f"--scheduler = {args.scheduler}: expected the 'sweep' extra (Dask) installed: "
+                           "python3 -m pip install -e '.[sweep]'")
     space = load_space(args.space)
     done = run_sweep(space, args.out, args.n, sampler=args.sampler, seed=args.seed, chunk=args.chunk,
                      scheduler=args.scheduler, progress=not args.quiet)

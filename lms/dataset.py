@@ -25,7 +25,17 @@ from pathlib import Path
 from . import design as _design
 from .design import BARRIER, Design, Mass, Member
 
-DATA_DIR = Path(__file__).resolve().parent.parent / "data"
+def _data_dir():
+    """The tables and tests: the checkout's top-level ``data/``, or the copy a wheel installs as ``lms.data``."""
+    checkout = Path(__file__).resolve().parent.parent / "data"
+    if (checkout / "ofochebe2015").is_dir():
+        return checkout
+    from importlib.resources import files
+
+    return Path(str(files("lms") / "data"))  # lms is a regular package: a real path, not a MultiplexedPath
+
+
+DATA_DIR = _data_dir()
 PAPER_DATASET = DATA_DIR / "ofochebe2015"
 
 COLUMNS = {

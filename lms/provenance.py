@@ -20,6 +20,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = "lms"
+ABSENT = "absent"  # an optional dependency that is not installed, in a manifest
 
 
 def _canonical(name):
@@ -35,9 +36,21 @@ def _requirement(text):
 
 
 def project_requirements(extras=(), pyproject=ROOT / "pyproject.toml"):
-    """The requirement strings the project declares: its dependencies and those of `extras`."""
+    """The requirement strings the project declares: its dependencies and those of `extras`.
+
+    From ``pyproject.toml`` in a source checkout; from the installed distribution's metadata
+    otherwise (an installed wheel has no pyproject.toml beside it).
+    """
     import tomllib
 
+    if not Path(pyproject).is_file():
+        declared = metadata.requires(PACKAGE) or []
+        out = [r for r in declared if "extra ==" not in r.replace('"', "'")]
+        for extra in extras:
+            out += [r.split(";")[0].strip() for r in declared
+                    if _requirement(r)[2] is not None and "extra" in str(_requirement(r)[2])
+                    and _requirement(r)[2].evaluate({"extra": extra})]
+        return out
     project = tomllib.loads(Path(pyproject).read_text(encoding="utf-8"))["project"]
     out = list(project.get("dependencies", []))
     for extra in extras:
@@ -45,7 +58,7 @@ def project_requirements(extras=(), pyproject=ROOT / "pyproject.toml"):
     return out
 
 
-def dependency_versions(requirements):
+def dependency_versions(requirements, absent=None):
     """Installed version of every distribution `requirements` need, followed transitively.
 
     Requirements whose environment marker is false here (another platform or Python) are
@@ -55,6 +68,9 @@ def dependency_versions(requirements):
     ----------
     requirements : sequence of str
         Requirement strings, e.g. `project_requirements(("test",))`.
+    absent : str, optional
+        Given, a distribution that is not installed is recorded with this value (and its own
+        requirements are not followed) instead of raising: for optional extras.
 
     Returns
     -------
@@ -78,7 +94,13 @@ def dependency_versions(requirements):
         if key in seen:
             continue
         seen.add(key)
-        dist = metadata.distribution(name)
+        try:
+            dist = metadata.distribution(name)
+        except metadata.PackageNotFoundError:
+            if absent is None:
+                raise
+            found.setdefault(_canonical(name), absent)
+            continue
         found[_canonical(dist.metadata["Name"])] = dist.version
         todo += [(dep, frozenset(extras)) for dep in dist.requires or []]
     return dict(sorted(found.items()))
@@ -99,6 +121,17 @@ def git_state(root=ROOT):
     except (OSError, subprocess.TimeoutExpired):  # no git on this machine
         commit = status = None
     return {"commit": commit, "dirty": None if status is None else bool(status)}
+
+
+def cpu_model():
+    """The CPU's model name (``/proc/cpuinfo`` on Linux, else `platform.processor`), or None."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text(encoding="utf-8", errors="replace").splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or None
 
 
 def sha256(path):
@@ -134,7 +167,12 @@ def manifest(folder, options, steps, *, argv=None, extras=("test", "explorer")):
         version = metadata.version(PACKAGE)
     except metadata.PackageNotFoundError:  # a source tree that is not installed
         version = None
-    dependencies = dependency_versions(project_requirements(extras))
+    dependencies = dependency_versions(project_requirements(()))  # the core: a build without one cannot exist
+    for extra in extras:  # optional: recorded as absent where not installed
+        for name, value in dependency_versions(project_requirements((extra,))[len(project_requirements(())):],
+                                               absent=ABSENT).items():
+            dependencies.setdefault(name, value)
+    dependencies = dict(sorted(dependencies.items()))
     return {
         "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "package": {"name": PACKAGE, "version": version},
@@ -142,7 +180,7 @@ def manifest(folder, options, steps, *, argv=None, extras=("test", "explorer")):
         "python": {"version": platform.python_version(), "implementation": platform.python_implementation(),
                    "executable": sys.executable},
         "platform": {"system": platform.system(), "release": platform.release(), "machine": platform.machine(),
-                     "platform": platform.platform()},
+                     "platform": platform.platform(), "cpu": cpu_model()},
         "command": list(sys.argv if argv is None else argv),
         "options": options.to_dict(),
         "wall_time_s": {name: round(seconds, 3) for name, seconds in steps.items()},

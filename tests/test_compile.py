@@ -18,6 +18,8 @@ import lms
 from lms import kernel, lanes, layout
 from lms.simulate import _tables, member_table
 
+pytestmark = pytest.mark.slow  # compiles the kernels again, with and without their attributes
+
 ROOT = Path(__file__).resolve().parent.parent
 # inlined into run_single's step loop; member_rare (the rare steps' exact work) stays a call
 INLINED = ("member_step", "one_way_common", "two_way_common", "prandtl_step", "one_way_force")

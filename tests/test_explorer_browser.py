@@ -4,6 +4,8 @@ import pytest
 import lms
 from lms import browser
 
+pytestmark = [pytest.mark.slow, pytest.mark.browser]
+
 
 
 @pytest.fixture(scope="module")

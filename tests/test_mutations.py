@@ -14,6 +14,8 @@ import pytest
 
 from mutants import MUTANTS, SOURCE_MUTANTS
 
+pytestmark = pytest.mark.slow  # recompiles the laws once per planted bug
+
 TESTS = Path(__file__).resolve().parent
 ROOT = TESTS.parent
 CLOSURE = "test_energy.py::test_closure_and_passivity"

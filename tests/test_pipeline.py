@@ -10,6 +10,8 @@ import pytest
 import lms
 from lms.cli import main as cli_main
 
+pytestmark = [pytest.mark.slow, pytest.mark.pipeline]
+
 ROOT = Path(__file__).resolve().parent.parent
 T_END = 0.06  # shortened crash: every notebook still runs
 

@@ -49,6 +49,7 @@ def kernel_options(design, **laws):
     return dataclasses.replace(options, dt_s=dt, record_every=max(1, int(round(1e-4 / dt))))
 
 
+@pytest.mark.slow  # the fixed-step reference integrations take minutes
 @pytest.mark.parametrize("mode", MODES)
 @pytest.mark.parametrize("unloading,bottoming,two_way", COMBOS)
 def test_kernel_matches_the_fixed_step_integration(dataset, references, mode, unloading, bottoming, two_way):

@@ -1,0 +1,75 @@
+"""The package outside its checkout: a built wheel carries the tables and the tests, and runs.
+
+The wheel is built from this checkout and installed into a fresh virtual environment in a temporary
+folder; the environment sees the machine's site-packages for the dependencies (they are the same
+distributions either way) but its own copy of lms, which the test checks it imports.
+"""
+import json
+import os
+import subprocess
+import sys
+import venv
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory):
+    base = tmp_path_factory.mktemp("wheel")
+    built = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-w", str(base / "dist"), str(ROOT)],
+                           capture_output=True, text=True, timeout=600)
+    assert built.returncode == 0, built.stderr[-3000:]
+    wheel = next((base / "dist").glob("lms-*.whl"))
+    env_dir = base / "env"
+    venv.EnvBuilder(system_site_packages=True, with_pip=True).create(env_dir)
+    python = env_dir / "bin" / "python"
+    done = subprocess.run([str(python), "-m", "pip", "install", "--no-deps", "--no-index", str(wheel)],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    work = base / "elsewhere"  # no checkout here or above
+    work.mkdir()
+    return python, env_dir, work
+
+
+def _run(installed, *argv):
+    python, env_dir, work = installed
+    environment = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    environment["PATH"] = f"{env_dir / 'bin'}{os.pathsep}{environment.get('PATH', '')}"
+    return subprocess.run([str(a) for a in argv], cwd=work, env=environment, capture_output=True, text=True,
+                          timeout=600)
+
+
+def test_the_wheel_imports_its_own_copy_and_finds_its_data(installed):
+    python, env_dir, _ = installed
+    code = ("import lms, json; from lms.crashtest import NHTSA_10146, NHTSA_2320; from lms import bounds; "
+            "d = lms.load_dataset(); t = lms.crashtest.read_nhtsa(NHTSA_10146); "
+            "print(json.dumps({'file': lms.__file__, 'data': str(lms.dataset.DATA_DIR), 'modes': list(d.modes), "
+            "'test': t.test_number, 'neon': (NHTSA_2320 / 'v02320tsv.078').is_file(), "
+            "'bounds': len(bounds.read_bounds().rows)}))")
+    done = _run(installed, python, "-c", code)
+    assert done.returncode == 0, done.stderr[-3000:]
+    out = json.loads(done.stdout)
+    assert out["file"].startswith(str(env_dir)) and out["data"].startswith(str(env_dir))
+    assert out["modes"] == ["normal", "reversed"] and out["test"] == "10146" and out["neon"] and out["bounds"] >= 5
+
+
+def test_lms_run_and_a_short_fit_work_from_the_wheel(installed):
+    _, env_dir, _ = installed
+    done = _run(installed, env_dir / "bin" / "lms", "run", "--mode", "normal", "--t-end", "0.05", "--json")
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert json.loads(done.stdout)["peak_body_decel_g"] > 0
+    site = next((env_dir / "lib").glob("python3*/site-packages"))
+    done = _run(installed, env_dir / "bin" / "lms", "fit", "--test", site / "lms" / "data" / "nhtsa-10146",
+                "--t-end", "0.08", "--popsize", "1", "--maxiter", "1", "--json")
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert json.loads(done.stdout)["test"]["number"] == "10146"
+    done = _run(installed, env_dir / "bin" / "lms", "fit", "--pulse", site / "lms" / "data" / "nhtsa-2320" /
+                "v02320tsv.078", "--mass", "1354", "--speed", "56.5", "--t-end", "0.08", "--popsize", "1",
+                "--maxiter", "1", "--json")
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert json.loads(done.stdout)["test"]["number"] == "2320"
