@@ -48,7 +48,7 @@ ROLES = ("all", "crush", "mount")
 # The vehicle quantities a bound may come from (attributes of lms.crashtest.Vehicle). [m]
 VEHICLE_QUANTITIES = ("front_to_firewall_m", "front_to_engine_m", "length_m", "wheelbase_m",
                       "residual_crush_max_m")
-# A length may not be squeezed below this share of its range's low end to fit a path. [-]
+# How far a chain may exceed its room and still fit (rounding of the sums). [m]
 _PATH_TOLERANCE_M = 1e-9
 
 
@@ -263,6 +263,31 @@ class Resolved:
             out = np.where(fitted, np.maximum(floor, out * factors), out)
         return out
 
+    def path_excess(self, design, lengths, clearances):
+        """Per candidate, how far its chains exceed their room, summed over chains, relative to each room.
+
+        `fit_path_arrays` shortens lengths only: fitted clearances that fill a room alone are left, and
+        this is what the search penalises (a violation, as a member past its length is).
+
+        Parameters
+        ----------
+        design : lms.Design
+        lengths, clearances : numpy.ndarray
+            (n, n_members). [m]
+
+        Returns
+        -------
+        numpy.ndarray
+            (n,) Σ max(0, span - room) / room over the chains. [-]
+        """
+        ids = design.member_ids
+        out = np.zeros(lengths.shape[0])
+        for path in self.paths:
+            idx = [ids.index(m) for m in path.members]
+            span = lengths[:, idx].sum(axis=1) + clearances[:, idx].sum(axis=1)
+            out += np.maximum(0.0, span - path.limit_m - _PATH_TOLERANCE_M) / path.limit_m
+        return out
+
     def table(self, design=None):
         """Every bound, one row each: ``parameter``, ``applies_to``, ``low``, ``high``, ``source``,
         ``reason``, and, given the fitted `design`, ``value`` and ``active`` (at a bound, within 1 %
@@ -358,6 +383,9 @@ def read_bounds(path=PHYSICAL):
             problems.append(Problem(str(path), r, "high", cells["high"], "at most 1 (p is a share of L)"))
         if low is not None and high is not None and low > high:
             problems.append(Problem(str(path), r, "low", cells["low"], f"at most high = {high:g}"))
+        if any((b.parameter, b.applies_to) == (parameter, applies) for b in out):
+            problems.append(Problem(str(path), r, "applies_to", applies,
+                                    f"one row for {parameter} of {applies} (an earlier row has it)"))
         out.append(Bound(parameter, applies, low, high, source, cells.get("reason", ""), r))
     if problems:
         raise ProblemsError(str(path), problems)
@@ -365,9 +393,21 @@ def read_bounds(path=PHYSICAL):
 
 
 def for_topology(folder):
-    """The physical bounds file of a topology: its folder's own ``bounds.csv`` if it has one, else `PHYSICAL`."""
+    """The physical bounds of a topology: `PHYSICAL`, with the rows of its folder's own ``bounds.csv``
+    (if it has one) added, each replacing a row of `PHYSICAL` for the same parameter and target.
+
+    Returns
+    -------
+    Bounds
+    """
+    base = read_bounds(PHYSICAL)
     own = Path(folder) / "bounds.csv"
-    return own if own.is_file() else PHYSICAL
+    if not own.is_file():
+        return base
+    extra = read_bounds(own)
+    replaced = {(b.parameter, b.applies_to) for b in extra.rows}
+    return Bounds(f"{base.source} + {extra.source}",
+                  tuple(b for b in base.rows if (b.parameter, b.applies_to) not in replaced) + extra.rows)
 
 
 def _number(path, r, column, cells, problems, blank_ok=False, zero_ok=False):

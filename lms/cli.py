@@ -43,12 +43,12 @@ each violation is measured past its limit, over the limit, and counts at most 10
 FIT_OBJECTIVE = """objective J (lower is better), over the window of evaluation (0 to --t-end):
   e_body, e_engine = RMS(simulated - measured) / max|measured| of the CFC 60 decelerations
         (body: mean of the rear-seat crossmembers X, or the --pulse file; engine: top of engine X)
-  e_dv = |dV_sim - dV_meas| / V0 and e_rebound = |rebound_sim - rebound_meas| / V0 (body pulse)
+  e_rebound = |rebound_sim - rebound_meas| / V0 (body pulse; delta-V = V0 + rebound, reported)
   e_crush = |C_sim - C_meas| / C_meas, C the body's largest displacement (dynamic crush)
   e_residual = |R_sim - R_meas| / R_meas, R_meas the test's residual crush (average of the EV5's
-        damage profile DPD1-6), R_sim the body's displacement when it leaves the structure
-  --objective whole (default): J = (1.0 e_body + 0.25 e_engine + 0.5 e_dv + 1.0 e_crush
-        + 1.0 e_rebound + 0.5 e_residual) / (sum of the weights of the terms the test measures)
+        damage profile DPD1-6), R_sim the body's displacement where it reaches its rebound speed
+  --objective whole (default): J = (1.0 e_body + 0.25 e_engine + 1.0 e_crush + 1.0 e_rebound
+        + 0.5 e_residual) / (sum of the weights of the terms the test measures)
   --objective pulses (the fit before physical bounds): J = 0.8 e_body + 0.2 e_engine
   a member breaks its limits: J = 101 + 10 * sum(violations) + the above
 constraints: every member's |d|max / L <= 1, work beyond the crush lengths <= 1 % of E0 (each
@@ -299,12 +299,13 @@ def build_parser():
                           "paper (the paper's four masses and eight members, a rear-wheel-drive drive-line) or a "
                           "dataset folder")
     fit.add_argument("--bounds", default="physical", metavar="FILE|physical|legacy",
-                     help="bounds CSV of the fitted parameters (default: data/fit/bounds.csv)")
+                     help="bounds CSV of the fitted parameters (default physical: data/fit/bounds.csv, with the "
+                          "rows of the topology folder's own bounds.csv, if it has one, added or replacing)")
     fit.add_argument("--objective", default="whole", metavar="{whole,pulses}",
                      help="whole: pulses, delta-V, crush, rebound, residual crush; pulses: the pulses alone")
     fit.add_argument("--members", help="comma-separated members whose λ is fitted (default: all)")
-    fit.add_argument("--lengths", help="comma-separated members whose crush length is fitted (default: all; "
-                                       "'none' for none)")
+    fit.add_argument("--lengths", help="comma-separated members whose crush length is fitted (default: those the "
+                                       "bounds give a range; 'none' for none)")
     fit.add_argument("--unloading", metavar=_choices(UNLOADING), default="elastic",
                      help="unloading law of the one-way members (default elastic: a crushed member springs back)")
     fit.add_argument("--bottoming", metavar=_choices(BOTTOMING), default=defaults.bottoming, help="law beyond the crush length L")
@@ -584,6 +585,8 @@ def _fit(args):
     _stage(f"searching: {args.maxiter} generations (the first compiles the batch, or loads it from the cache)")
 
     def progress(generation, best, evaluations):
+        if generation % 10 and generation not in (1, args.maxiter):
+            return  # a line every 10 generations
         print(f"generation {generation:3d}/{args.maxiter}: best J = {best:.5f} ({evaluations} designs simulated)",
               file=sys.stderr, flush=True)
         if generation == args.maxiter:
@@ -647,7 +650,10 @@ def _predict(args):
     design = dataset.design(mode)
     options = _fitting.FIT_OPTIONS
     record = os.path.join(args.dataset, "fit.json")
-    if os.path.isfile(record):  # the fit's own laws, so that the prediction runs the car it fitted
+    if not os.path.isfile(record):
+        _stage(f"{args.dataset} has no fit.json: the fit's laws are assumed ({options.unloading} unloading, "
+               f"{options.bottoming} bottoming, {options.two_way} mounts)")
+    else:  # the fit's own laws, so that the prediction runs the car it fitted
         try:
             with open(record, encoding="utf-8") as handle:
                 stated = json.load(handle)["options"]
@@ -676,7 +682,10 @@ def _predict(args):
     columns = ["speed_kmh", "peak_g", "peak_time_ms", "delta_v_mps", "dynamic_crush_m", "rebound_mps", "restitution",
                "separation_crush_m", "max_crush_ratio", "most_crushed"]
     print(table[columns].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
-    print("largest step between adjacent speeds: " + ", ".join(f"{k} {v:.3g}" for k, v in steps.items()))
+    print("largest step between adjacent speeds: " + ", ".join(f"{k} {v:.3g}" for k, v in steps.items()
+                                                              if k != "smooth")
+          + ("; smooth" if steps["smooth"] else "; NOT smooth (criterion: peak and crush 10 %, restitution 0.05 "
+                                               "a step and no rise over 0.02)"))
     return 0
 
 

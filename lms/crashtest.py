@@ -923,6 +923,12 @@ def read_pulse(path, *, mass_kg, speed_kmh, units=None, test_number=None):
                                  f"(expected {low:g} to {high:g} times it)")
         units = fits[0]
     units = units or named
+    low, high = _DELTA_V_RATIO
+    if not low <= delta_v[units] / v0 <= high:  # units given (or named in the header) are held to the same check
+        raise CrashTestError(path, None, f"values in {units} that give a velocity change near the impact speed "
+                             f"({low:g} to {high:g} times {v0:.4g} m/s)",
+                             found=f"{delta_v[units]:.4g} m/s read as {units} (as the other unit: "
+                             f"{delta_v['m/s2' if units == 'g' else 'g']:.4g} m/s): are the units or the speed wrong?")
     values_g = x if units == "g" else x / STANDARD_GRAVITY
 
     step = float((t[-1] - t[0]) / (t.size - 1))

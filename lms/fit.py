@@ -58,16 +58,17 @@ from .options import Options
 from .dataset import DATA_DIR, PAPER_DATASET
 from .pulse import STANDARD_GRAVITY, cfc_filter, channel_pulse, integrate, pulse_metrics, separation_index
 
+PULSE_CHANNEL = "BODY X"  # the one channel of a pulse file (lms.crashtest.read_pulse)
 # The channels of an NHTSA test that give each mass's pulse, averaged (J211's CFC 60 for structure).
 CHANNELS = {"body": ("LEFT REAR SEAT CROSSMEMBER X", "RIGHT REAR SEAT CROSSMEMBER X"), "engine": ("TOP OF ENGINE X",)}
 # The objective's weights per term. "whole": the body pulse is what the model is for (the occupant
-# compartment's deceleration), the engine's a check on how the front end loads it; ΔV, dynamic crush
+# compartment's deceleration), the engine's a check on how the front end loads it; dynamic crush
 # and rebound are what a crash engineer reads first and what a prediction must carry to other
-# speeds; the residual crush (measured at rest, after the structure has sprung back further than a
-# lumped member can) weighs less. "pulses": the fit before issue 20, pulses alone.
+# speeds (ΔV is not a term of its own: ΔV = V0 + rebound whenever the car rebounds, so it would count
+# the rebound twice; it is reported); the residual crush (measured at rest, across a curved front)
+# weighs less. "pulses": the fit before issue 20, pulses alone.
 OBJECTIVES = {
-    "whole": {"body": 1.0, "engine": 0.25, "delta_v": 0.5, "dynamic_crush": 1.0, "rebound": 1.0,
-              "residual_crush": 0.5},
+    "whole": {"body": 1.0, "engine": 0.25, "dynamic_crush": 1.0, "rebound": 1.0, "residual_crush": 0.5},
     "pulses": {"body": 0.8, "engine": 0.2},
 }
 WEIGHTS = OBJECTIVES["pulses"]
@@ -133,7 +134,7 @@ class Comparison:
         ``quantity``, ``value``, ``limit`` and ``met``: each member's |δ|max / L and the share of
         E0 absorbed beyond the crush lengths.
     terms : pandas.DataFrame
-        Indexed by ``term`` (the masses' pulses, ``delta_v`` [m/s], ``dynamic_crush`` [m],
+        Indexed by ``term`` (the masses' pulses, ``dynamic_crush`` [m],
         ``rebound`` [m/s], ``residual_crush`` [m]): ``measured``, ``simulated``, ``error`` and
         ``weight`` in J.
     bounds : pandas.DataFrame or None
@@ -329,10 +330,11 @@ class FitResult:
 
 
 def energy_returned(result):
-    """Per member, the share of E0 it gave back: its largest work during the crash less its work at the end.
+    """Per member, the share of E0 it gave back: the sum of every decrease of its work during the crash.
 
-    A member that stores energy elastically and releases it (springing back, or a mount swinging)
-    returns it to the masses as rebound or vibration; a member that crushes plastically keeps it.
+    A member that stores energy elastically and releases it (springing back, or a mount swinging, as
+    often as it does) returns it to the masses as rebound or vibration; a member that crushes
+    plastically keeps it. On the history's samples (every ``record_every``-th step).
 
     Parameters
     ----------
@@ -347,7 +349,7 @@ def energy_returned(result):
     out = {}
     for m in result.design.member_ids:
         work = h[f"work_{m}_J"].to_numpy()
-        out[m] = float((work.max() - work[-1]) / result.e0_j)
+        out[m] = float(np.maximum(0.0, -np.diff(work)).sum() / result.e0_j)  # every stretch it gave back
     return pd.Series(out, name="returned_energy_fraction")
 
 
@@ -604,8 +606,8 @@ def measured_targets(test, measured, v0_mps, window_s):
     Returns
     -------
     dict
-        ``{term: value}``: ``delta_v`` [m/s], ``dynamic_crush`` [m], ``rebound`` [m/s] from the
-        body pulse over the window (`lms.pulse.pulse_metrics`), ``residual_crush`` [m] (the
+        ``{term: value}``: ``dynamic_crush`` [m] and ``rebound`` [m/s] from the body pulse over
+        the window (`lms.pulse.pulse_metrics`), ``residual_crush`` [m] (the
         average of the test's damage profile DPD1-6) where the test has one.
     """
     out = {}
@@ -613,7 +615,7 @@ def measured_targets(test, measured, v0_mps, window_s):
         t = measured.index.to_numpy()
         seen = (t >= window_s[0] - 1e-12) & (t <= window_s[1] + 1e-12)
         m = pulse_metrics(t[seen], measured["body"].to_numpy()[seen], v0_mps, t0_s=window_s[0])
-        out.update(delta_v=m.delta_v_mps, dynamic_crush=m.dynamic_crush_m, rebound=m.rebound_mps)
+        out.update(dynamic_crush=m.dynamic_crush_m, rebound=m.rebound_mps)
     vehicle = getattr(test, "vehicle", None)
     residual = None if vehicle is None else vehicle.residual_crush_average_m
     if residual is not None and residual > 0:
@@ -634,7 +636,7 @@ def _simulated_terms(t, body_g, v0_mps, inside):
     """ΔV, crush, rebound and separation crush of (rows, n) filtered body pulses over the window."""
     tt = t[inside]
     v, x = integrate(tt, body_g[:, inside] * STANDARD_GRAVITY, v0_mps)
-    k = separation_index(x, body_g[:, inside])
+    k = separation_index(x, v)
     return {"delta_v": v0_mps - v.min(axis=1), "dynamic_crush": x.max(axis=1),
             "rebound": np.maximum(0.0, -v.min(axis=1)), "residual_crush": x[np.arange(len(k)), k]}
 
@@ -746,12 +748,12 @@ def _weights(weights, terms, objective="whole"):
 
 
 def read_fit_bounds(bounds="physical", topology=DEFAULT_TOPOLOGY):
-    """The bounds of a fit: ``"physical"`` (the topology folder's own ``bounds.csv`` if it has one, else
-    ``data/fit/bounds.csv``), ``"legacy"`` or a bounds CSV (`lms.bounds.read_bounds`)."""
+    """The bounds of a fit: ``"physical"`` (``data/fit/bounds.csv`` with the rows of the topology folder's
+    own ``bounds.csv`` added, `lms.bounds.for_topology`), ``"legacy"`` or a bounds CSV (`lms.bounds.read_bounds`)."""
     from . import bounds as _bounds_module
 
     if str(bounds) == "physical" and topology is not None:
-        bounds = _bounds_module.for_topology(topology_folder(topology))
+        return _bounds_module.for_topology(topology_folder(topology))
     return _bounds_module.read_bounds(bounds)
 
 
@@ -790,7 +792,7 @@ def start_design(topology=DEFAULT_TOPOLOGY):
 
 # -- the search -----------------------------------------------------------------------------------
 
-def fit_test(test, design=None, *, topology=DEFAULT_TOPOLOGY, bounds="physical", objective="whole", options=None,
+def fit_test(test, design=None, *, topology=None, bounds="physical", objective="whole", options=None,
              channels=None, weights=None, mass_fractions=None, masses=None, members=None, lengths=None,
              window_s=None, cfc=CFC, max_crush_ratio=1.0, beyond_length_max=0.01, popsize=POPSIZE,
              maxiter=MAXITER, seed=0, progress=None):
@@ -803,8 +805,9 @@ def fit_test(test, design=None, *, topology=DEFAULT_TOPOLOGY, bounds="physical",
     design : lms.Design, optional
         Start design; default: the `topology`'s. Its masses are scaled to the test
         (`car_design`) and its V0 set to the test's.
-    topology : str or Path
-        A name of `TOPOLOGIES` (``"paper"``, ``"fwd-transverse"``) or a dataset folder.
+    topology : str or Path, optional
+        A name of `TOPOLOGIES` (``"paper"``, ``"fwd-transverse"``) or a dataset folder (default
+        `DEFAULT_TOPOLOGY`); not with `design`.
     bounds : str or Path or lms.bounds.Bounds
         ``"physical"`` (``data/fit/bounds.csv``), ``"legacy"`` (the fit before physical bounds:
         lengths 0.05-1.5 m, p as the start design's, no room limits) or a bounds CSV
@@ -815,7 +818,8 @@ def fit_test(test, design=None, *, topology=DEFAULT_TOPOLOGY, bounds="physical",
     options : lms.Options, optional
         Laws and integration of every run (default `FIT_OPTIONS`: elastic unloading, 150 ms).
     channels : dict, optional
-        ``{mass id: channels}`` (default `CHANNELS`: body and engine, those the test has).
+        ``{mass id: channels}`` (default `CHANNELS`: body and engine, those the test has; a pulse
+        file's one channel for the body).
     weights : dict, optional
         ``{term: weight}`` overriding the objective's.
     mass_fractions, masses : dict, optional
@@ -856,12 +860,17 @@ def fit_test(test, design=None, *, topology=DEFAULT_TOPOLOGY, bounds="physical",
     from .sweep import MEMBER_FIELDS
 
     started = time.perf_counter()
+    if design is not None and topology is not None:
+        raise ValueError("give a start design or a topology, not both")
+    topology = DEFAULT_TOPOLOGY if design is None and topology is None else topology
     test = load_test(test)
     options = FIT_OPTIONS if options is None else options
     if objective not in OBJECTIVES:
         raise ValueError(f"objective = {objective!r}: expected one of {', '.join(OBJECTIVES)}")
     if channels is None:
         channels = {m: keys for m, keys in CHANNELS.items() if _has_channels(test, keys)}
+        if "body" not in channels and _has_channels(test, (PULSE_CHANNEL,)):  # a pulse file (`read_pulse`)
+            channels = {"body": (PULSE_CHANNEL,)}
         if "body" not in channels:
             channels = {"body": CHANNELS["body"]}  # measured_pulses names what is missing
     measured = measured_pulses(test, channels, cfc)
@@ -966,7 +975,8 @@ def fit_test(test, design=None, *, topology=DEFAULT_TOPOLOGY, bounds="physical",
                                        targets, start.v0_mps))
         matrix = np.stack([errors[k] for k in terms], axis=1)
         violations = _search.member_violations(summary, start.member_ids, max_crush_ratio, beyond_length_max)
-        return _objective(matrix, [weights[k] for k in terms], np.nan_to_num(violations), failed)
+        excess = resolved.path_excess(start, fields["crush_length_m"], fields["clearance_m"])[:, None]
+        return _objective(matrix, [weights[k] for k in terms], np.nan_to_num(np.hstack([violations, excess])), failed)
 
     generations = []
 
@@ -1220,14 +1230,25 @@ def limitations(summary):
             for t in summary["targets"]) + ".")
     if any(t["target"].startswith("residual") for t in missed):
         sep = metrics.get("body", {}).get("measured", {}).get("separation_crush_m")
+        vehicle = summary.get("test", {}).get("vehicle") or {}
+        simulated = next(t["simulated"] for t in missed if t["target"].startswith("residual"))
+        said = ("The residual-crush target holds the model's permanent set (the body's displacement where it "
+                f"reaches its rebound speed, {simulated:.3f} m) to the average of the six-point damage profile "
+                "across the front (DPD1-6), which is smallest at the corners; the lumped model has one axis.")
+        extra = []
+        if vehicle.get("length_change_m"):
+            extra.append(f"the car's overall length at the centreline shrank by {vehicle['length_change_m']:.3f} m "
+                         f"(BX1 - AX1: the model is {100 * (simulated / vehicle['length_change_m'] - 1):+.0f} % "
+                         "from it)")
+        if vehicle.get("max_crush_m"):
+            extra.append(f"the deepest crush is {vehicle['max_crush_m']:.3f} m (CRHDST)")
         if sep is not None:
-            out.append(f"The residual crush at rest is measured on the parked car; the test's own body pulse leaves "
-                       f"the structure at {sep:.3f} m (where its deceleration returns to zero), so the structure "
-                       "sprang back further after separation, which pushed the body no more: a lumped member, whose "
-                       "spring-back is what pushes the body (rebound), cannot show both.")
+            extra.append(f"the test's own body pulse reaches its rebound speed at {sep:.3f} m, so the structure "
+                         "went on springing back after the body left it")
+        out.append(said + (" For comparison: " + "; ".join(extra) + "." if extra else ""))
     members = summary["parameters"]["members"]
     ranked = sorted(members.items(), key=lambda kv: -kv[1].get("returned_energy_fraction", 0.0))
-    out.append("Energy returned (largest work during the crash less the work at the end, share of E0): "
+    out.append("Energy returned (every decrease of a member's work during the crash, share of E0): "
                + ", ".join(f"{m} {100 * v.get('returned_energy_fraction', 0.0):.1f} %" for m, v in ranked[:4])
                + "; absorbed: " + ", ".join(f"{m} {100 * v['energy_fraction']:.1f} %" for m, v in
                                            sorted(members.items(), key=lambda kv: -kv[1]["energy_fraction"])) + ".")

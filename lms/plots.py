@@ -508,7 +508,7 @@ def predictions_plot(table, measured=None, title=None):
     """
     fig = Figure(figsize=(11, 7.6), layout="constrained")
     panels = (("peak_g", None, "peak body deceleration [g] (CFC 60)"),
-              ("dynamic_crush_m", "separation_crush_m", "body displacement [m]: largest (solid), at separation (dotted)"),
+              ("dynamic_crush_m", "separation_crush_m", "body displacement [m]"),
               ("rebound_mps", None, "rebound speed [m/s]"),
               ("restitution", None, "restitution e = rebound / V0 [-]"))
     color = palette.MASS_COLORS["body"]
@@ -518,10 +518,10 @@ def predictions_plot(table, measured=None, title=None):
             ax.set_visible(False)
             continue
         ax.plot(table["speed_kmh"], table[column], color=color, marker="o", markersize=3.5, markerfacecolor="white",
-                linestyle="-", label="fitted LMS at other speeds (prediction)")
+                linestyle="-", label="largest (dynamic crush), prediction" if second else "fitted LMS at other speeds (prediction)")
         if second is not None and second in table:
             ax.plot(table["speed_kmh"], table[second], color=color, linestyle=":", linewidth=1.6,
-                    label="at separation (prediction)")
+                    label="at separation (the permanent set), prediction")
         fitted = table[table["kind"] == "fit"] if "kind" in table else table.iloc[:0]
         if len(fitted):
             ax.plot(fitted["speed_kmh"], fitted[column], "s", color=color, markersize=7,

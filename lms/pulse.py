@@ -252,14 +252,14 @@ class PulseMetrics:
     restitution : float
         rebound / V0.
     separation_crush_m : float
-        Displacement when the deceleration first falls to zero after the largest displacement
-        (the end of the record if it never does): where the structure stops pushing the vehicle
-        back. For a lumped model, whose members unload along their laws, it is the permanent set
-        the vehicle leaves the barrier with; for a test it is an upper bound of the residual
-        crush measured at rest (the structure goes on springing back after separation). [m]
+        Displacement when the vehicle reaches its rebound speed (its lowest velocity, at or after
+        the largest displacement): the structure has given back all the push it will, and the
+        vehicle leaves it. For a lumped model, whose members unload along their laws, it is the
+        permanent set the vehicle leaves the barrier with; for a test it is an upper bound of the
+        residual crush measured at rest (the structure goes on springing back after separation). [m]
     separation_time_s : float or None
-        When it separates; None if not within the record (or if the largest displacement is the
-        record's last: the vehicle has not stopped). [s]
+        When it separates; None if the lowest velocity is the record's last sample (the vehicle
+        may still be pushed back, or has not stopped). [s]
     olc_g : float or None
         Occupant load criterion, in g of 9.81 m/s^2; None if the virtual
         occupant does not finish its restraint phase within the record.
@@ -343,7 +343,7 @@ def pulse_metrics(t_s, decel, v0_mps, *, units="g", t0_s=0.0, free_flight_m=0.06
     a = d * UNITS[units]  # [m/s^2], positive decelerating
     v, x = integrate(t, a, v0_mps)
     decel_g = a / STANDARD_GRAVITY
-    separation = int(separation_index(x[None, :], decel_g[None, :])[0])
+    separation = int(separation_index(x[None, :], v[None, :])[0])
 
     peak = int(np.argmax(decel_g))
     far = int(np.argmax(x))
@@ -358,7 +358,7 @@ def pulse_metrics(t_s, decel, v0_mps, *, units="g", t0_s=0.0, free_flight_m=0.06
         restitution=rebound / v0_mps, olc_g=None if olc is None else olc / olc_gravity_mps2, olc_t1_s=t1,
         olc_t2_s=t2, esw_g=v0_mps ** 2 / (2.0 * STANDARD_GRAVITY * crush) if crush > 0 else None,
         separation_crush_m=float(x[separation]),
-        separation_time_s=float(t[separation]) if decel_g[separation] <= 0 and far < t.size - 1 else None,
+        separation_time_s=float(t[separation]) if separation < t.size - 1 else None,
         history=history,
     )
 
@@ -385,13 +385,13 @@ def integrate(t_s, decel_mps2, v0_mps):
     return v, cumulative_trapezoid(v, t_s, initial=0.0, axis=-1)
 
 
-def separation_index(x_m, decel_g):
-    """Per row, the first sample at or after the largest displacement whose deceleration is <= 0 (else the last).
+def separation_index(x_m, v_mps):
+    """Per row, the sample of the lowest velocity at or after the largest displacement (the separation).
 
     Parameters
     ----------
-    x_m, decel_g : numpy.ndarray
-        (rows, n) displacements [m] and decelerations [g].
+    x_m, v_mps : numpy.ndarray
+        (rows, n) displacements [m] and velocities [m/s] (`integrate`).
 
     Returns
     -------
@@ -400,8 +400,8 @@ def separation_index(x_m, decel_g):
     """
     n = x_m.shape[-1]
     far = np.argmax(x_m, axis=-1)
-    after = (np.arange(n)[None, :] >= far[:, None]) & (decel_g <= 0.0)
-    return np.where(after.any(axis=-1), np.argmax(after, axis=-1), n - 1)
+    after = np.where(np.arange(n)[None, :] >= far[:, None], v_mps, np.inf)
+    return np.argmin(after, axis=-1)
 
 
 def from_result(result, *, cfc=None, free_flight_m=0.065, restraint_m=0.235, olc_gravity_mps2=OLC_GRAVITY):

@@ -216,9 +216,8 @@ def test_the_cli_the_pipeline_and_the_notebook_state_the_fits_defaults():
         f"{low:g}:{high:g}:{step:g}"
     text = " ".join(cli.FIT_OBJECTIVE.split())
     w = fit.OBJECTIVES["whole"]
-    assert (f"J = ({w['body']:.1f} e_body + {w['engine']:g} e_engine + {w['delta_v']:g} e_dv + "
-            f"{w['dynamic_crush']:.1f} e_crush + {w['rebound']:.1f} e_rebound + {w['residual_crush']:g} "
-            "e_residual)") in text
+    assert (f"J = ({w['body']:.1f} e_body + {w['engine']:g} e_engine + {w['dynamic_crush']:.1f} e_crush + "
+            f"{w['rebound']:.1f} e_rebound + {w['residual_crush']:g} e_residual)") in text
     assert "J = 0.8 e_body + 0.2 e_engine" in text and fit.OBJECTIVES["pulses"] == {"body": 0.8, "engine": 0.2}
     assert f"{fit.CONSTRAINT_FLOOR:g} + {fit.PENALTY:g} * sum(violations)" in text
     from lms import bounds
@@ -374,7 +373,7 @@ def test_limitations_are_drawn_from_the_numbers(fitted):
     # members ranked by the energy they give back, then every member's share of E0 absorbed
     members = summary["parameters"]["members"]
     first = max(members, key=lambda m: members[m]["returned_energy_fraction"])
-    assert (f"Energy returned (largest work during the crash less the work at the end, share of E0): {first} "
+    assert (f"Energy returned (every decrease of a member's work during the crash, share of E0): {first} "
             f"{100 * members[first]['returned_energy_fraction']:.1f} %") in said
     assert "offset or oblique loading" in said and "strain-rate effects" in said and "the occupant" in said
     body = fitted.ratings["body"]

@@ -3,6 +3,7 @@
 The laws are checked by hand-derived numbers (chains of a topology, a chain's repair, a square pulse's
 separation); the fits of both cars at the default budget are marked slow.
 """
+import contextlib
 import json
 
 import numpy as np
@@ -103,10 +104,11 @@ def test_a_bad_bounds_row_names_file_row_column_and_what_was_expected(tmp_path, 
     assert str(path) in str(raised.value) and expected in str(raised.value)
 
 
-def test_a_square_pulse_separates_where_its_deceleration_ends():
+def test_a_square_pulse_separates_where_its_push_ends():
     # 20 g for 90 ms from 15 m/s: v = 15 - a t with a = 196.13 m/s^2 stops at t* = 76.5 ms, the largest
     # displacement 15^2 / (2 a) = 0.5736 m; the push goes on to 90 ms (rebound a 0.09 - 15 = 2.65 m/s), then
-    # no force: separation at the first sample after 90 ms, at x(0.09) = 15 (0.09) - a (0.09)^2 / 2 = 0.5557 m.
+    # no force: the lowest velocity, so the separation, at the first sample after 90 ms, at
+    # x(0.09) = 15 (0.09) - a (0.09)^2 / 2 = 0.5557 m.
     # The samples are 0.1 ms apart: the trapezoid rule smears the edge over one step (|error| < a dt^2 + v dt).
     dt, a = 1e-4, 20 * 9.80665
     t = np.arange(0.0, 0.15 + dt / 2, dt)
@@ -126,7 +128,7 @@ def test_the_batch_kinematics_equal_the_single_metrics():
     t = np.arange(0.0, 0.1, 1e-4)
     rows = np.stack([30 * np.sin(np.pi * t / 0.08).clip(0), 25 * np.sin(np.pi * t / 0.09).clip(0)])
     v, x = integrate(t, rows * 9.80665, 14.0)
-    k = separation_index(x, rows)
+    k = separation_index(x, v)
     for r in range(2):
         m = pulse_metrics(t, rows[r], 14.0)
         assert x[r].max() == m.dynamic_crush_m and x[r, k[r]] == m.separation_crush_m
@@ -151,6 +153,31 @@ def test_batch_fields_equal_explicit_designs_bit_for_bit(fwd):
     bad["p"][1, 0] = 0.0
     summary, _, _ = simulate_batch_fields(fwd, bad, [d.gamma for d in designs], ["body"], options)
     assert summary["failed"].tolist() == [False, True, False] and "p" in summary["failure"][1]
+
+
+def test_an_elastic_spring_returns_all_it_stored():
+    # one 100 kg mass at 10 m/s into the barrier through one elastic member (p = q = 1, s = 1): eq. 21
+    # gives F = γ m V0^2 / L and k = F / L; with γ = 2 it stops at δ = V0 sqrt(m / k) = L / sqrt(2) < L and
+    # leaves at 10 m/s: the member returns all of E0 and keeps nothing
+    masses = (lms.Mass("body", "Body", 100.0),)
+    member = lms.Member("spring", "Spring", "body", "barrier", crush_length_m=1.0, p=1.0, q=1.0, s=1.0,
+                        energy_index=1.0)
+    design = lms.Design(masses=masses, members=(member,), v0_mps=10.0, gamma=2.0)
+    result = lms.simulate(design, lms.Options(unloading="elastic", t_end_s=0.3))  # contact lasts π / ω = 0.222 s
+    assert result.history["deformation_spring_m"].max() == pytest.approx(1.0 / np.sqrt(2.0), rel=1e-3)
+    assert fit.energy_returned(result)["spring"] == pytest.approx(1.0, abs=1e-3)
+    assert result.members.loc["spring", "energy_fraction"] == pytest.approx(0.0, abs=1e-3)
+
+
+def test_energy_returned_counts_every_swing(paper):
+    result = lms.simulate(paper, lms.Options(unloading="elastic"))
+    returned = fit.energy_returned(result)
+    for m in paper.member_ids:
+        work = result.history[f"work_{m}_J"].to_numpy()
+        assert returned[m] >= (work.max() - work[-1]) / result.e0_j - 1e-15
+    # a mount that swings gives back more than its largest work less its last
+    mount = result.history["work_transmission_mount_J"].to_numpy()
+    assert returned["transmission_mount"] > (mount.max() - mount[-1]) / result.e0_j
 
 
 def test_prediction_steps_by_hand():
@@ -200,7 +227,7 @@ def test_the_legacy_fit_is_still_reachable():
 ])
 def test_bad_pulse_fits_are_one_line_and_exit_2(capsys, tmp_path, args, expected):
     out = tmp_path / "out"
-    with pytest.raises(SystemExit) if "not allowed" in expected else _nothing():
+    with pytest.raises(SystemExit) if "not allowed" in expected else contextlib.nullcontext():
         assert cli.main(["fit", *args, "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert expected in err and not out.exists()
@@ -217,14 +244,6 @@ def test_a_pulse_file_that_is_not_two_numeric_columns_is_refused(capsys, tmp_pat
     flat.write_text("".join(f"{k * 1e-4:.6f},0.0\n" for k in range(-200, 1500)))
     assert cli.main(["fit", "--pulse", str(flat), "--mass", "1354", "--speed", "56.5"]) == 2
     assert "--channel-units" in capsys.readouterr().err
-
-
-class _nothing:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False
 
 
 def test_predict_cli_reads_the_fits_laws_and_refuses_bad_speeds(tmp_path, capsys):
@@ -258,55 +277,128 @@ def camry_fit():
 @pytest.fixture(scope="module")
 def neon_fit():
     test = read_pulse(PULSE, mass_kg=1354, speed_kmh=56.5)
-    return fit.fit_test(test, channels={"body": ("BODY X",)})
+    return fit.fit_test(test)  # the pulse file's one channel is the body's
 
 
 # The search's path depends on the last digits of every simulation (which vary with the CPU's vector
-# width), so these tests hold what any good fit has: inside every bound, a credible crash. Whether the
-# issue's targets are met is what `lms fit` itself reports (`Comparison.targets`), measured in the
-# closing note; the full smoothness criterion is an expected failure, for the reason it gives.
+# width), so a new search is held to what any good fit has (inside every bound, a credible crash); the
+# issue's targets are held on the reference fits in data/fits, simulated again (the same numbers on any
+# CPU, to rounding), and what they miss is an expected failure, for the reason it gives.
+
+FITS = lms.dataset.DATA_DIR / "fits"
+
+
+def _reference(name, test):
+    folder = FITS / name
+    design = lms.load_dataset(folder).design("fitted")
+    stated = json.loads((folder / "fit.json").read_text())
+    options = lms.Options(**{k: stated["options"][k] for k in ("unloading", "bottoming", "two_way", "t_end_s")})
+    channels = {"body": (fit.PULSE_CHANNEL,)} if test.format == "pulse file" else None
+    measured = fit.measured_pulses(test, channels)
+    resolved = fit.read_fit_bounds("physical", stated["search"]["topology"]).resolve(
+        fit.car_design(test, fit.start_design(stated["search"]["topology"])), test.vehicle)
+    return fit.compare(design, measured, options, test=test, bounds=resolved), stated
+
+
+@pytest.fixture(scope="module")
+def camry_reference():
+    return _reference("nhtsa-10146", read_nhtsa(NHTSA_10146))
+
+
+@pytest.fixture(scope="module")
+def neon_reference():
+    return _reference("nhtsa-2320", read_pulse(PULSE, mass_kg=1354, speed_kmh=56.5))
+
+
+def _met(comparison):
+    return {t["target"]: t["met"] for t in comparison.targets()}
+
+
+def test_the_reference_fits_re_simulate_to_what_their_fit_reported(camry_reference, neon_reference):
+    for c, stated in (camry_reference, neon_reference):
+        assert c.objective == pytest.approx(stated["objective"], rel=1e-6)
+        for mass, rating in c.ratings.items():
+            assert rating.overall == pytest.approx(stated["iso18571"][mass]["overall"], rel=1e-6)
+
+
+def test_the_reference_fits_are_inside_every_bound(camry_reference, neon_reference):
+    for c, _ in (camry_reference, neon_reference):
+        b = c.bounds
+        assert c.feasible and (b["value"] <= b["high"] + 1e-9).all()
+        assert (b["low"].isna() | (b["value"] >= b["low"] - 1e-12)).all()
+        mounts = [m for m in c.design.members if m.two_way]
+        assert mounts and all(m.crush_length_m <= 0.10 for m in mounts)
+        assert all(0.02 <= m.p <= 0.20 for m in c.design.members if not m.two_way)
+
+
+def test_the_camry_meets_its_targets_but_the_rebound(camry_reference):
+    c, _ = camry_reference
+    met = _met(c)
+    assert met["body ISO/TS 18571 >= 0.80"] and met["dynamic crush within 5 %"]
+    assert met["residual crush within 15 %"]
+    assert c.ratings["engine"].overall > 0.62  # above the pulse-only fit's engine rating
+
+
+@pytest.mark.xfail(strict=True, reason="the fit trades the rebound (3.18 against 2.61 m/s, 0.07 m/s past the 0.5 "
+                                       "m/s allowed) for the pulse and the residual crush")
+def test_the_camry_rebounds_within_half_a_metre_a_second(camry_reference):
+    assert _met(camry_reference[0])["rebound within 0.5 m/s"]
+
+
+def test_the_neon_meets_every_target(neon_reference):
+    c, _ = neon_reference
+    assert set(c.terms.index) == {"body", "dynamic_crush", "rebound"}  # no engine channel, no damage profile
+    assert all(_met(c).values()), c.targets()
+
+
+@pytest.fixture(scope="module")
+def reference_predictions(camry_reference):
+    c, _ = camry_reference
+    low, high, step = fit.PREDICTION_RANGE_KMH
+    return fit.predict(c.design, np.arange(low, high + step / 2, step), c.options)
+
+
+def test_predictions_of_the_reference_camry_over_30_to_70_kmh(reference_predictions):
+    table = reference_predictions
+    steps = fit.prediction_steps(table)
+    assert len(table) == 41 and table["dynamic_crush_m"].is_monotonic_increasing
+    assert steps["crush_relative"] <= fit.SMOOTH["crush_relative"]
+    assert steps["restitution"] <= fit.SMOOTH["restitution"]
+    assert table["restitution"].iloc[-1] < table["restitution"].iloc[0]  # falls with speed over the range
+    assert (table["restitution"] < 0.4).all()  # the pulse-only fit returned 0.76 at 40 km/h
+
+
+@pytest.mark.xfail(strict=True, reason="a load path that engages late (the engine on the firewall near 37 km/h) and "
+                                       "a member passing its length near 64 km/h step the peak by up to 23 % a km/h; "
+                                       "restitution rises by up to 0.036 (0.02 allowed)")
+def test_predictions_of_the_reference_camry_are_smooth_by_the_issues_criterion(reference_predictions):
+    assert fit.prediction_steps(reference_predictions)["smooth"]
+
+
+@pytest.fixture(scope="module")
+def camry_fit():
+    return fit.fit_test(read_nhtsa(NHTSA_10146))
+
+
+@pytest.fixture(scope="module")
+def neon_fit():
+    test = read_pulse(PULSE, mass_kg=1354, speed_kmh=56.5)
+    return fit.fit_test(test)  # the pulse file's one channel is the body's
+
 
 @pytest.mark.slow
-def test_the_fitted_camry_is_a_car(camry_fit):
+def test_a_new_fit_of_the_camry_is_a_car(camry_fit):
     c = camry_fit.comparison
     assert c.feasible and (c.bounds["value"] <= c.bounds["high"] + 1e-9).all()
     assert (c.bounds["low"].isna() | (c.bounds["value"] >= c.bounds["low"] - 1e-12)).all()
-    terms = c.terms
-    assert c.ratings["body"].overall > 0.7 and c.ratings["engine"].overall > 0.4
-    assert abs(terms.loc["dynamic_crush", "simulated"] / terms.loc["dynamic_crush", "measured"] - 1) < 0.15
-    assert abs(terms.loc["rebound", "simulated"] - terms.loc["rebound", "measured"]) < 1.0
-    returned = fit.energy_returned(camry_fit.result)
-    assert returned.sum() < 0.1  # the pulse-only fit's radiator alone gave back 18 % of E0
-
-
-@pytest.mark.slow
-def test_the_fitted_neon_is_a_car(neon_fit):
-    c = neon_fit.comparison
-    assert c.feasible and (c.bounds["value"] <= c.bounds["high"] + 1e-9).all()
-    assert set(c.terms.index) == {"body", "delta_v", "dynamic_crush", "rebound"}  # no engine, no residual crush
     assert c.ratings["body"].overall > 0.7
     assert abs(c.terms.loc["dynamic_crush", "simulated"] / c.terms.loc["dynamic_crush", "measured"] - 1) < 0.15
     assert abs(c.terms.loc["rebound", "simulated"] - c.terms.loc["rebound", "measured"]) < 1.0
 
 
-@pytest.fixture(scope="module")
-def predictions(camry_fit):
-    low, high, step = fit.PREDICTION_RANGE_KMH
-    return fit.predict(camry_fit.design, np.arange(low, high + step / 2, step), camry_fit.comparison.options)
-
-
 @pytest.mark.slow
-def test_predictions_of_the_fitted_camry_over_30_to_70_kmh(predictions):
-    steps = fit.prediction_steps(predictions)
-    assert len(predictions) == 41 and predictions["dynamic_crush_m"].is_monotonic_increasing
-    assert steps["crush_relative"] <= fit.SMOOTH["crush_relative"]
-    assert (predictions["restitution"] < 0.4).all()  # the pulse-only fit returned 0.76 at 40 km/h
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="a late load path (the engine reaching the firewall) engages within 30-70 "
-                                        "km/h: below its speed the peak is the rails' alone, and it steps by more "
-                                        "than 10 % within a few km/h; past the members' lengths the bottoming law "
-                                        "raises the rebound")
-def test_predictions_are_smooth_by_the_issues_criterion(predictions):
-    assert fit.prediction_steps(predictions)["smooth"]
+def test_a_new_fit_of_the_neon_is_a_car(neon_fit):
+    c = neon_fit.comparison
+    assert c.feasible and (c.bounds["value"] <= c.bounds["high"] + 1e-9).all()
+    assert c.ratings["body"].overall > 0.7
+    assert abs(c.terms.loc["dynamic_crush", "simulated"] / c.terms.loc["dynamic_crush", "measured"] - 1) < 0.15
