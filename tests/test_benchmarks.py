@@ -46,8 +46,9 @@ def test_lanes_ab_compares_two_builds_bit_for_bit(tmp_path):
     # build A from another version of the file: here one that asks LLVM for no wide vectors
     other = tmp_path / "lanes_narrow.py"
     source = (ROOT / "lms" / "lanes.py").read_text()
-    assert source.count("        _wide_vectors()\n") == 4  # the block and its three lane laws
-    other.write_text(source.replace("        _wide_vectors()\n", "        pass\n"))
+    narrow = source.replace("_wide_vectors()\n", "pass\n")
+    assert narrow != source  # the other version differs (the A/B below compares two builds, not one twice)
+    other.write_text(narrow)
     out = _run("benchmarks/lanes_ab.py", "--source-a", str(other), "--lanes-a", "24", "--lanes-b", "24",
                "--designs", "30", "--rounds", "1")
     assert f"A (24 lanes, from {other})" in out and "(outputs equal bit for bit)" in out
@@ -56,7 +57,8 @@ def test_lanes_ab_compares_two_builds_bit_for_bit(tmp_path):
 def test_kernel_ab_compares_two_single_run_kernels_bit_for_bit(tmp_path):
     other = tmp_path / "kernel_signed.py"  # another version of the file: signed mass indices
     source = (ROOT / "lms" / "kernel.py").read_text()
-    assert source.count("np.empty(n_members, np.uint64)") == 2
-    other.write_text(source.replace("np.empty(n_members, np.uint64)", "np.empty(n_members, np.int64)"))
+    signed = source.replace("np.empty(n_members, np.uint64)", "np.empty(n_members, np.int64)")
+    assert signed != source  # the other version differs
+    other.write_text(signed)
     out = _run("benchmarks/kernel_ab.py", "--source-a", str(other), "--rounds", "2")
     assert f"A (from {other})" in out and "B (lms/kernel.py)" in out and "(outputs equal bit for bit)" in out

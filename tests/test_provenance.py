@@ -3,6 +3,9 @@ import importlib.util
 from importlib.metadata import version
 from pathlib import Path
 
+import pytest
+
+import lms
 from lms import provenance
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -43,3 +46,18 @@ def test_checksums_name_every_file(tmp_path):
     (tmp_path / "manifest.json").write_text("{}")
     assert provenance.checksums(tmp_path, exclude=("manifest.json",)) == {
         "a/x.txt": "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"}
+
+
+def test_an_absent_optional_dependency_is_recorded_as_absent(monkeypatch, tmp_path):
+    real = provenance.project_requirements
+
+    def with_a_missing_extra(extras=(), pyproject=provenance.ROOT / "pyproject.toml"):
+        return real(extras, pyproject) + (["no-such-distribution-lms-test>=1"] if "explorer" in extras else [])
+
+    monkeypatch.setattr(provenance, "project_requirements", with_a_missing_extra)
+    (tmp_path / "out.txt").write_text("x")
+    m = provenance.manifest(tmp_path, lms.Options(), {"step": 1.0})
+    assert m["dependencies"]["no-such-distribution-lms-test"] == provenance.ABSENT
+    assert m["dependencies"]["numpy"] != provenance.ABSENT and m["platform"]["cpu"]
+    with pytest.raises(Exception):  # a core dependency missing is no build at all
+        provenance.dependency_versions(["no-such-distribution-lms-test>=1"])
