@@ -73,3 +73,14 @@ def test_lms_run_and_a_short_fit_work_from_the_wheel(installed):
                 "--maxiter", "1", "--json")
     assert done.returncode == 0, done.stderr[-3000:]
     assert json.loads(done.stdout)["test"]["number"] == "2320"
+
+
+def test_the_readmes_python_quick_start_runs_from_the_wheel(installed):
+    python, _, _ = installed
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    section = text[text.index("## Python\n"):]
+    snippet = section[section.index("```python\n") + len("```python\n"):section.index("```\n", section.index("```python"))]
+    done = _run(installed, python, "-c", "import matplotlib\nmatplotlib.use('Agg')\n" + snippet)
+    assert done.returncode == 0, done.stderr[-3000:]
+    peak, share = (float(v) for v in done.stdout.splitlines()[0].split())
+    assert 20.0 < peak < 40.0 and 0.0 < share < 1.0
