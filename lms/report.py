@@ -278,8 +278,8 @@ def crash_test_section(crash_test):
     if vehicle.get("residual_crush_m"):
         out.append(f"**The vehicle** (the EV5 VEHICLE record): test mass {_num(vehicle['test_mass_kg'])} kg, curb mass "
                    f"{_num(vehicle['curb_mass_kg'])} kg, wheelbase {_num(vehicle['wheelbase_m'])} m, length "
-                   f"{_num(vehicle['length_m'])} m; front to engine {_num(vehicle['front_to_engine_m'], 3)} m, to "
-                   f"firewall {_num(vehicle['front_to_firewall_m'], 3)} m (BX1 − BX2, BX1 − BX3); residual crush "
+                   f"{_num(vehicle['length_m'])} m; front to engine {_num(vehicle['front_to_engine_m'], 4)} m, to "
+                   f"firewall {_num(vehicle['front_to_firewall_m'], 4)} m (BX1 − BX2, BX1 − BX3); residual crush "
                    f"across the front {', '.join(_num(1000 * v, 3) for v in vehicle['residual_crush_m'])} mm "
                    f"(average {_num(vehicle['residual_crush_average_m'], 3)} m, maximum "
                    f"{_num(vehicle['residual_crush_max_m'], 3)} m).\n")
