@@ -91,11 +91,14 @@ FIT_OPTIONS = Options(unloading="elastic")
 LEAD_S = 0.020  # zeros before first contact in the simulated pulse, for the filter [s]
 FITTED_MODE = "fitted"
 POPSIZE = 6
-MAXITER = 450
+MAXITER = 350  # the range runs (`range_violations`) cost a quarter of the search: 350 keeps a fit near a minute
 CAP = 100.0  # a channel's error e counts at most this much
 PENALTY = _search.PENALTY
 CONSTRAINT_FLOOR = CAP + 1.0  # above every J of a design inside its members
 NOT_RUN = _search.NOT_RUN
+# Skip the range runs of trials that lose to their rival at the test's speed alone (`fit_test`); False
+# runs every trial over the range (the same search, slower: the tests compare the two).
+SKIP_LOSERS = True
 PREDICTION_SPEEDS_KMH = (40.0, 48.0, 64.0)
 PREDICTION_RANGE_KMH = (30.0, 70.0, 1.0)  # low, high, step: what `lms predict` and the notebook sweep [km/h]
 
@@ -206,7 +209,7 @@ class Comparison:
             "iso18571": {m: r.to_dict() for m, r in self.ratings.items()},
             "metrics": {m: {k: v.to_dict() for k, v in pair.items()} for m, pair in self.metrics.items()},
             "constraints": [{"quantity": r.quantity, "value": float(r.value), "limit": float(r.limit),
-                             "met": bool(r.met)} for r in self.constraints.itertuples()],
+                             "sense": r.sense, "met": bool(r.met)} for r in self.constraints.itertuples()],
             "feasible": self.feasible,
         }
 
@@ -321,6 +324,8 @@ class FitResult:
                        "fitted_p": list(self.settings.get("p", ())),
                        "bounds_file": self.settings.get("bounds"), "objective": self.settings.get("objective"),
                        "topology": self.settings.get("topology"),
+                       "speed_range_kmh": self.settings.get("speed_range_kmh"),
+                       "range_checked": self.settings.get("range_checked"),
                        "parameters_per_dof": len(self.parameters) / sum(not m.at_barrier for m in design.masses),
                        "gamma_bounds": list(self.settings["gamma_bounds"]),
                        "length_bounds_m": {m: list(b) for m, b in self.settings["length_bounds"].items()}},
@@ -641,8 +646,83 @@ def _simulated_terms(t, body_g, v0_mps, inside):
             "rebound": np.maximum(0.0, -v.min(axis=1)), "residual_crush": x[np.arange(len(k)), k]}
 
 
+# The fitted car keeps its load paths over the speeds it is asked to predict (issue 20): a member
+# that first takes load, or bottoms out, inside that range makes the predictions jump there (a step
+# of 16 % in peak at 37 km/h where the firewall first touched, 23 % at 65 km/h where the subframe's
+# mounts bottomed, in the fit without this check). So at the range's lowest speed every plastic member
+# is past its peak force (|δ|max / L >= p) and at its highest every member keeps its limits.
+def range_violations(design, fields, gamma, options, speeds_kmh, plastic=None, max_crush_ratio=1.0,
+                     beyond_length_max=0.01, high_for=None):
+    """How far candidates break the load-path checks over a range of impact speeds.
+
+    Parameters
+    ----------
+    design : lms.Design
+        Topology, masses and V0 of the candidates (`lms.simulate.simulate_batch_fields`).
+    fields : dict
+        ``{field: (n, n_members) array}``, including ``p``.
+    gamma : numpy.ndarray
+        (n,) tolerance factors at the design's V0.
+    options : lms.Options
+    speeds_kmh : (float, float)
+        Lowest and highest speed of the range; the members' forces are kept (`at_speed`). [km/h]
+    plastic : sequence of str, optional
+        The members that must be past their peak force at the lowest speed (default: the one-way
+        ones; a fit passes those whose p its bounds hold, `lms.bounds.Resolved.p`).
+    max_crush_ratio, beyond_length_max : float
+        The members' limits at the highest speed (`lms.search.member_violations`).
+    high_for : callable, optional
+        ``high_for(low_violations) -> (n,) bool``: the rows to run at the highest speed once the
+        lowest is known (default all); the others count `lms.search.CAP` in each column there.
+
+    Returns
+    -------
+    violations : numpy.ndarray
+        (n, k): each plastic member's (p - |δ|max / L) / p at the lowest speed (0 if past its peak),
+        then `lms.search.member_violations` at the highest.
+    failed : numpy.ndarray
+        (n,) bool: a run at either speed did not run or diverged.
+    checks : list of (quantity, value, limit, sense)
+        The first row's values, for `Comparison.constraints`.
+    """
+    from .crashtest import KMH_PER_MPS
+    from .simulate import simulate_batch_fields
+
+    low, high = (float(v) for v in speeds_kmh)
+    gamma = np.asarray(gamma, dtype=float)
+    ids = design.member_ids
+    crush = [j for j, m in enumerate(design.members) if (not m.two_way if plastic is None else m.id in plastic)]
+
+    def run(speed, rows):
+        v0 = speed / KMH_PER_MPS
+        summary, _, _ = simulate_batch_fields(dataclasses.replace(design, v0_mps=v0), {k: v[rows] for k, v in fields.items()},
+                                              gamma[rows] * (design.v0_mps / v0) ** 2, (), options)
+        return summary
+
+    everyone = np.arange(gamma.size)
+    at_low = run(low, everyone)
+    ratios_low = at_low[[f"max_crush_ratio_{m}" for m in ids]].to_numpy()[:, crush]
+    p = np.asarray(fields["p"], dtype=float)[:, crush]
+    engaged = np.maximum(0.0, p - ratios_low) / p
+    failed = at_low["failed"].to_numpy().copy()
+    rows = everyone if high_for is None else np.flatnonzero(high_for(engaged))
+    top = np.full((gamma.size, len(ids) + 1), _search.CAP)
+    checks = [(f"crush_ratio_at_{low:g}_kmh_{ids[j]}", float(ratios_low[0, i]), float(p[0, i]), ">=")
+              for i, j in enumerate(crush)]
+    if rows.size:
+        at_high = run(high, rows)
+        top[rows] = _search.member_violations(at_high, ids, max_crush_ratio, beyond_length_max)
+        failed[rows] |= at_high["failed"].to_numpy()
+        if rows[0] == 0:
+            checks += [(f"crush_ratio_at_{high:g}_kmh_{m}", float(at_high[f"max_crush_ratio_{m}"].iloc[0]),
+                        max_crush_ratio, "<=") for m in ids]
+            checks.append((f"beyond_length_energy_fraction_at_{high:g}_kmh",
+                           float(at_high["beyond_length_energy_fraction"].iloc[0]), beyond_length_max, "<="))
+    return np.hstack([engaged, top]), failed, checks
+
+
 def compare(design, measured, options=None, *, weights=None, window_s=None, cfc=CFC, max_crush_ratio=1.0,
-            beyond_length_max=0.01, objective="whole", test=None, bounds=None):
+            beyond_length_max=0.01, objective="whole", test=None, bounds=None, speed_range_kmh=None):
     """Simulate a design and hold it against a test: its pulses, ΔV, crush, rebound and residual crush.
 
     Parameters
@@ -667,6 +747,8 @@ def compare(design, measured, options=None, *, weights=None, window_s=None, cfc=
         Supplies the residual crush (its vehicle) when `measured` is a frame.
     bounds : lms.bounds.Resolved, optional
         Reported with the design (each bound and whether it is active).
+    speed_range_kmh : (float, float), optional
+        Also hold the load paths over this range (`range_violations`). [km/h]
 
     Returns
     -------
@@ -714,14 +796,25 @@ def compare(design, measured, options=None, *, weights=None, window_s=None, cfc=
                                                                              result.max_crush_ratios)})
     frame["beyond_length_energy_fraction"] = result.beyond_length_energy_fraction
     violations = _search.member_violations(frame, design.member_ids, max_crush_ratio, beyond_length_max)
+    checks = []
+    if speed_range_kmh is not None:
+        from .sweep import MEMBER_FIELDS
+
+        one = {f: np.array([[getattr(m, f) for m in design.members]], dtype=float) for f in MEMBER_FIELDS}
+        plastic = None if bounds is None else list(bounds.p)
+        over, _, checks = range_violations(design, one, np.array([design.gamma]), options, speed_range_kmh,
+                                           plastic, max_crush_ratio, beyond_length_max)
+        violations = np.hstack([violations, over])
     order = list(weights)
     J = float(_objective(np.array([[errors[k] for k in order]]), [weights[k] for k in order], violations,
                          np.array([False]))[0])
     constraints = pd.DataFrame(
-        [(f"max_crush_ratio_{m}", float(r), max_crush_ratio) for m, r in zip(design.member_ids, result.max_crush_ratios)]
-        + [("beyond_length_energy_fraction", result.beyond_length_energy_fraction, beyond_length_max)],
-        columns=["quantity", "value", "limit"])
-    constraints["met"] = constraints["value"] <= constraints["limit"]
+        [(f"max_crush_ratio_{m}", float(r), max_crush_ratio, "<=")
+         for m, r in zip(design.member_ids, result.max_crush_ratios)]
+        + [("beyond_length_energy_fraction", result.beyond_length_energy_fraction, beyond_length_max, "<=")] + checks,
+        columns=["quantity", "value", "limit", "sense"])
+    constraints["met"] = np.where(constraints["sense"] == "<=", constraints["value"] <= constraints["limit"],
+                                  constraints["value"] >= constraints["limit"])
     rows = [(m, None, None, errors[m], weights.get(m, 0.0)) for m in masses]
     rows += [(k, targets[k], body_terms[k], errors[k], weights.get(k, 0.0)) for k in targets]
     terms = pd.DataFrame(rows, columns=["term", "measured", "simulated", "error", "weight"]).set_index("term")
@@ -794,8 +887,8 @@ def start_design(topology=DEFAULT_TOPOLOGY):
 
 def fit_test(test, design=None, *, topology=None, bounds="physical", objective="whole", options=None,
              channels=None, weights=None, mass_fractions=None, masses=None, members=None, lengths=None,
-             window_s=None, cfc=CFC, max_crush_ratio=1.0, beyond_length_max=0.01, popsize=POPSIZE,
-             maxiter=MAXITER, seed=0, progress=None):
+             window_s=None, cfc=CFC, max_crush_ratio=1.0, beyond_length_max=0.01,
+             speed_range_kmh=PREDICTION_RANGE_KMH[:2], popsize=POPSIZE, maxiter=MAXITER, seed=0, progress=None):
     """Fit a design's members to a crash test by differential evolution (module docstring).
 
     Parameters
@@ -835,6 +928,11 @@ def fit_test(test, design=None, *, topology=None, bounds="physical", objective="
         CFC of the filters. [Hz]
     max_crush_ratio, beyond_length_max : float
         The members' limits: largest |δ| / L, largest share of E0 beyond the crush lengths.
+    speed_range_kmh : (float, float) or None
+        Speeds the fitted car must carry its load paths over, as constraints (`range_violations`):
+        at the lowest every crush member past its peak force, at the highest every member inside
+        its limits; default `PREDICTION_RANGE_KMH`'s, so that `predict` over it does not jump.
+        ``None``: the test's speed alone. [km/h]
     popsize, maxiter, seed : int
         Differential evolution: population per parameter, generations, random seed.
     progress : callable, optional
@@ -906,6 +1004,10 @@ def fit_test(test, design=None, *, topology=None, bounds="physical", objective="
     for name, value in (("popsize", popsize), ("maxiter", maxiter), ("seed", seed)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < (0 if name == "seed" else 1):
             raise ValueError(f"{name} = {value!r}: expected an integer >= {0 if name == 'seed' else 1}")
+    if speed_range_kmh is not None:
+        low, high = (list(speed_range_kmh) + [None, None])[:2] if len(speed_range_kmh) == 2 else (None, None)
+        if not all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in (low, high)) or not low < high:
+            raise ValueError(f"speed_range_kmh = {speed_range_kmh!r}: expected two speeds 0 < low < high [km/h]")
     gamma_bounds = resolved.gamma[:2]
     per_length = {m: resolved.lengths[m][:2] for m in lengths}
     p_fixed = {m: b[0] for m, b in resolved.p.items() if b[0] == b[1]}
@@ -952,7 +1054,10 @@ def fit_test(test, design=None, *, topology=None, bounds="physical", objective="
         return dataclasses.replace(start, members=new, gamma=float(gamma[row]))
 
     t_measured = measured.index.to_numpy()
-    counter = {"evaluations": 0, "not_run": 0}
+    # columns of `range_violations`: the plastic members at the lowest speed, every member and the share
+    # of E0 beyond the lengths at the highest
+    n_range = len([m for m in start.member_ids if m in resolved.p]) + len(start.member_ids) + 1
+    counter = {"evaluations": 0, "not_run": 0, "range_checked": 0}
     reference = {}
 
     def cost(x):
@@ -976,11 +1081,43 @@ def fit_test(test, design=None, *, topology=None, bounds="physical", objective="
         matrix = np.stack([errors[k] for k in terms], axis=1)
         violations = _search.member_violations(summary, start.member_ids, max_crush_ratio, beyond_length_max)
         excess = resolved.path_excess(start, fields["crush_length_m"], fields["clearance_m"])[:, None]
-        return _objective(matrix, [weights[k] for k in terms], np.nan_to_num(np.hstack([violations, excess])), failed)
+        violations = np.nan_to_num(np.hstack([violations, excess]))
+        if speed_range_kmh is not None:
+            # only candidates that keep their limits at the test's speed are run over the range; the others
+            # count as breaking every check there as far as a check counts, so keeping the limits at the
+            # test's speed comes first and a candidate cannot dodge the range by breaking them
+            keep = ~failed & (violations.sum(axis=1) == 0)
+            # A trial competes with the population member in its column (differential evolution's
+            # greedy selection) and the range can only raise its J: one whose J at the test's speed is
+            # already above that member's loses either way, so its range runs are skipped (it keeps the
+            # capped value, losing as it would have). The search is the same; about half the runs go.
+            rivals = reference.get("rivals")
+            high_for = None
+            if SKIP_LOSERS and rivals is not None and rivals.shape == gamma.shape:
+                at_test = _objective(matrix, [weights[k] for k in terms], violations, failed)
+                keep &= at_test <= rivals
+                # likewise at the highest speed: a trial that breaks a check at the lowest is above
+                # CONSTRAINT_FLOOR, so it loses to a rival that keeps them all whatever the highest gives
+                beaten = rivals[keep] < CONSTRAINT_FLOOR
+                high_for = lambda low: ~beaten | (low.sum(axis=1) == 0)  # noqa: E731
+            counter["range_checked"] += int(keep.sum())
+            over = np.full((len(gamma), n_range), _search.CAP)
+            if keep.any():
+                rows = np.flatnonzero(keep)
+                over[rows], failed_over, _ = range_violations(
+                    start, {k: v[rows] for k, v in fields.items()}, gamma[rows], options, speed_range_kmh,
+                    list(resolved.p), max_crush_ratio, beyond_length_max, high_for)
+                failed = failed.copy()
+                failed[rows] |= failed_over
+            violations = np.hstack([violations, np.nan_to_num(over)])
+        return _objective(matrix, [weights[k] for k in terms], violations, failed)
 
     generations = []
 
     def callback(intermediate_result):
+        # the population's J after this generation, slot by slot: the rivals of the next generation's trials
+        energies = getattr(intermediate_result, "population_energies", None)
+        reference["rivals"] = None if energies is None else np.array(energies, dtype=float)
         generations.append({"generation": len(generations) + 1, "best_objective": float(intermediate_result.fun),
                             "evaluations": counter["evaluations"], "elapsed_s": time.perf_counter() - started})
         if progress is not None:
@@ -993,12 +1130,15 @@ def fit_test(test, design=None, *, topology=None, bounds="physical", objective="
                          [np.clip(start.member(m).clearance_m, *resolved.clearances[m][:2]) for m in gaps]])
     x_bounds = ([(0.0, 1.0)] * n_lambda + [gamma_bounds] + [per_length[m] for m in lengths]
                 + [resolved.p[m][:2] for m in p_fitted] + [resolved.clearances[m][:2] for m in gaps])
-    found = differential_evolution(cost, x_bounds, popsize=popsize, maxiter=maxiter, rng=seed, x0=x0,
-                                   vectorized=True, updating="deferred", polish=False, callback=callback)
+    # tol = atol = 0: run every generation asked for. scipy's relative test (spread of J under 1 % of its
+    # mean) would stop a population that is all above CONSTRAINT_FLOOR (J ~ 100-200) as "converged"
+    found = differential_evolution(cost, x_bounds, popsize=popsize, maxiter=maxiter, rng=seed, x0=x0, tol=0.0,
+                                   atol=0.0, vectorized=True, updating="deferred", polish=False, callback=callback)
     fields, gamma = fields_for(found.x[:, None])
     best = design_of(fields, gamma, 0)
     common = dict(weights=weights, window_s=window, cfc=cfc, max_crush_ratio=max_crush_ratio,
-                  beyond_length_max=beyond_length_max, objective=objective, test=test, bounds=resolved)
+                  beyond_length_max=beyond_length_max, objective=objective, test=test, bounds=resolved,
+                  speed_range_kmh=speed_range_kmh)
     fitted = compare(best, measured, options, **common)
     initial = compare(start, measured, at_its_step(start, options), **common)
     rows = [("lambda", m, start.member(m).energy_index, best.member(m).energy_index, 0.0, 1.0) for m in members]
@@ -1014,7 +1154,9 @@ def fit_test(test, design=None, *, topology=None, bounds="physical", objective="
                 "length_bounds": per_length, "bounds": bounds.source, "objective": objective,
                 "topology": str(topology) if design is None else "given design",
                 "channels": {m: tuple(channels[m]) for m in masses_measured},
-                "cfc": cfc, "mass_fractions": {m.id: m.mass_kg / start.total_mass_kg for m in start.masses},
+                "cfc": cfc, "speed_range_kmh": None if speed_range_kmh is None else list(speed_range_kmh),
+                "range_checked": counter["range_checked"],
+                "mass_fractions": {m.id: m.mass_kg / start.total_mass_kg for m in start.masses},
                 "targets": dict(targets)}
     info = {"number": test.test_number, "title": test.title, "impact_speed_kmh": test.impact_speed_kmh,
             "impact_speed_mps": test.impact_speed_mps, "test_mass_kg": test.test_mass_kg}
@@ -1078,7 +1220,11 @@ def predict(design, speeds_kmh=PREDICTION_SPEEDS_KMH, options=None, *, cfc=CFC, 
         ``peak_time_ms``, ``peak_unfiltered_g``, ``delta_v_mps``, ``dynamic_crush_m`` (the body's largest
         displacement), ``separation_crush_m`` (where it leaves the structure,
         `lms.pulse.PulseMetrics`), ``time_to_zero_velocity_ms`` (NaN if it never stops),
-        ``rebound_mps``, ``restitution`` (rebound / V0),
+        ``rebound_mps`` (the body's largest rearward speed, as its accelerometer would give it),
+        ``body_restitution`` (that over V0), ``car_rebound_mps`` (the rearward speed of the
+        moving masses' centre of mass at the end of the run), ``restitution`` (that over V0:
+        the car's coefficient of restitution against the barrier, `car_rebound`),
+        ``left_barrier`` (no force on the barrier at the end, so the car's rebound is final),
         ``olc_g`` (NaN if not reached), ``max_crush_ratio`` (largest |δ| / L of the members) and
         ``most_crushed`` (that member), ``beyond_length_energy_fraction``,
         ``kinetic_energy_fraction_end`` (kinetic energy left at the end over E0) and ``warnings``
@@ -1103,14 +1249,44 @@ def predict(design, speeds_kmh=PREDICTION_SPEEDS_KMH, options=None, *, cfc=CFC, 
                      "separation_crush_m": m.separation_crush_m,
                      "time_to_zero_velocity_ms": np.nan if m.time_to_zero_velocity_s is None
                      else m.time_to_zero_velocity_s * 1000.0,
-                     "rebound_mps": m.rebound_mps, "restitution": m.restitution,
+                     "rebound_mps": m.rebound_mps, "body_restitution": m.restitution,
+                     **dict(zip(("car_rebound_mps", "left_barrier"), car_rebound(result))),
                      "olc_g": np.nan if m.olc_g is None else m.olc_g,
                      "max_crush_ratio": float(np.max(result.max_crush_ratios)),
                      "most_crushed": design.member_ids[int(np.argmax(result.max_crush_ratios))],
                      "beyond_length_energy_fraction": result.beyond_length_energy_fraction,
                      "kinetic_energy_fraction_end": result.kinetic_energy_fraction_end,
                      "warnings": len(result.warnings)})
-    return pd.DataFrame(rows)
+        rows[-1]["restitution"] = rows[-1]["car_rebound_mps"] / car.v0_mps
+    columns = list(rows[0]) if rows else []
+    order = columns[:columns.index("car_rebound_mps") + 1] + ["restitution"] if rows else []
+    return pd.DataFrame(rows, columns=order + [c for c in columns if c not in order])
+
+
+# The car's restitution is read from its centre of mass, not from the body alone: the model has no
+# damping, so once the car has left the barrier its engine and subframe go on vibrating on their
+# mounts and trade momentum with the body; the body's own rebound then depends on the phase of that
+# vibration at the end (±0.3 m/s between speeds 1 km/h apart in the fitted Camry), the centre of mass's
+# does not (the moving masses' momentum changes only by the barrier's force).
+def car_rebound(result):
+    """The car's rebound: the rearward speed of its moving masses' centre of mass at the end of a run.
+
+    Parameters
+    ----------
+    result : lms.CrashResult
+
+    Returns
+    -------
+    rebound_mps : float
+        -Σ m_i v_i / Σ m_i over the masses not held at the barrier, at the last recorded time. [m/s]
+    left_barrier : bool
+        True if the barrier carries no force at that time (so no later contact changes it).
+    """
+    history = result.history
+    moving = [m for m in result.design.masses if not m.at_barrier]
+    total = sum(m.mass_kg for m in moving)
+    momentum = sum(m.mass_kg * float(history[f"v_{m.id}_mps"].iloc[-1]) for m in moving)
+    return -momentum / total, bool(abs(float(history["barrier_force_N"].iloc[-1])) == 0.0)
 
 
 # What "smooth in speed" means for predictions 1 km/h apart (issue 20): no step between adjacent speeds
@@ -1126,8 +1302,10 @@ def prediction_steps(table):
     -------
     dict
         ``peak_relative`` and ``crush_relative``: largest |change| over the smaller value;
-        ``restitution``: largest |change|; ``restitution_rise``: largest rise of restitution
-        from any speed to any higher one (0 if it never rises); ``smooth``: all within
+        ``restitution``: largest |change| of the car's restitution; ``restitution_rise``: its
+        largest rise from any speed to any higher one (0 if it never rises); the same of the body's
+        alone as ``body_restitution`` and ``body_restitution_rise`` where the table has it (reported,
+        not judged: see `car_rebound`); ``smooth``: peak, crush and the car's restitution within
         `SMOOTH` and `RESTITUTION_RISE`.
     """
     t = table.sort_values("speed_kmh")
@@ -1135,10 +1313,13 @@ def prediction_steps(table):
     for key, column in (("peak_relative", "peak_g"), ("crush_relative", "dynamic_crush_m")):
         v = t[column].to_numpy(dtype=float)
         out[key] = float(np.max(np.abs(np.diff(v)) / np.minimum(v[1:], v[:-1]))) if v.size > 1 else 0.0
-    e = t["restitution"].to_numpy(dtype=float)
-    out["restitution"] = float(np.max(np.abs(np.diff(e)))) if e.size > 1 else 0.0
-    lowest_before = np.minimum.accumulate(e)
-    out["restitution_rise"] = float(np.max(e - lowest_before)) if e.size else 0.0
+    for key, column in (("restitution", "restitution"), ("body_restitution", "body_restitution")):
+        if column not in t:
+            continue
+        e = t[column].to_numpy(dtype=float)
+        out[key] = float(np.max(np.abs(np.diff(e)))) if e.size > 1 else 0.0
+        lowest_before = np.minimum.accumulate(e)
+        out[f"{key}_rise"] = float(np.max(e - lowest_before)) if e.size else 0.0
     out["smooth"] = bool(all(out[k] <= SMOOTH[k] for k in SMOOTH) and out["restitution_rise"] <= RESTITUTION_RISE)
     return out
 
@@ -1275,7 +1456,11 @@ def limitations(summary):
                    f"crush {100 * steps['crush_relative']:.1f} %, restitution {steps['restitution']:.3f}, and restitution "
                    f"rises with speed by up to {steps['restitution_rise']:.3f} "
                    + ("(smooth: within 10 %, 10 %, 0.05 and 0.02)" if steps["smooth"] else
-                      "(NOT smooth: the criterion is 10 %, 10 %, 0.05 and 0.02)") + ".")
+                      "(NOT smooth: the criterion is 10 %, 10 %, 0.05 and 0.02)") + ". The restitution is the car's "
+                   "centre of mass's: the model has no damping, so after the car leaves the barrier its engine and "
+                   "subframe go on vibrating on their mounts and the body's own rebound moves with the phase of that "
+                   + (f"vibration (its restitution steps by up to {steps['body_restitution']:.3f} between adjacent "
+                      f"speeds)." if "body_restitution" in steps else "vibration."))
         past = [r for r in predictions if r["max_crush_ratio"] > 1.0 or r["beyond_length_energy_fraction"] > 0.01]
         if past:
             lo = min(r["speed_kmh"] for r in past)

@@ -499,7 +499,8 @@ def predictions_plot(table, measured=None, title=None):
         at the test's speed, is drawn filled).
     measured : dict, optional
         ``{"speed_kmh", "peak_g", "dynamic_crush_m", ...}`` of the test the car was fitted to
-        (any of ``rebound_mps``, ``restitution``, ``residual_crush_m`` too), drawn as black crosses.
+        (any of ``rebound_mps``, ``body_restitution``, ``residual_crush_m`` too), drawn as black crosses
+        (a test's accelerometer gives the body's rebound).
     title : str, optional
 
     Returns
@@ -507,21 +508,24 @@ def predictions_plot(table, measured=None, title=None):
     matplotlib.figure.Figure
     """
     fig = Figure(figsize=(11, 7.6), layout="constrained")
-    panels = (("peak_g", None, "peak body deceleration [g] (CFC 60)"),
-              ("dynamic_crush_m", "separation_crush_m", "body displacement [m]"),
-              ("rebound_mps", None, "rebound speed [m/s]"),
-              ("restitution", None, "restitution e = rebound / V0 [-]"))
+    # (column, its label, a second column drawn dotted, its label, y label)
+    panels = (("peak_g", "prediction", None, None, "peak body deceleration [g] (CFC 60)"),
+              ("dynamic_crush_m", "largest (dynamic crush), prediction", "separation_crush_m",
+               "at separation (the permanent set), prediction", "body displacement [m]"),
+              ("rebound_mps", "body (as its accelerometer gives it), prediction", "car_rebound_mps",
+               "car's centre of mass, prediction", "rebound speed [m/s]"),
+              ("restitution", "car (centre of mass), prediction", "body_restitution", "body alone, prediction",
+               "restitution e = rebound / V0 [-]"))
     color = palette.MASS_COLORS["body"]
-    for k, (column, second, ylabel) in enumerate(panels):
+    for k, (column, label, second, second_label, ylabel) in enumerate(panels):
         ax = fig.add_subplot(2, 2, k + 1)
         if column not in table:
             ax.set_visible(False)
             continue
         ax.plot(table["speed_kmh"], table[column], color=color, marker="o", markersize=3.5, markerfacecolor="white",
-                linestyle="-", label="largest (dynamic crush), prediction" if second else "fitted LMS at other speeds (prediction)")
+                linestyle="-", label=label)
         if second is not None and second in table:
-            ax.plot(table["speed_kmh"], table[second], color=color, linestyle=":", linewidth=1.6,
-                    label="at separation (the permanent set), prediction")
+            ax.plot(table["speed_kmh"], table[second], color=color, linestyle=":", linewidth=1.6, label=second_label)
         fitted = table[table["kind"] == "fit"] if "kind" in table else table.iloc[:0]
         if len(fitted):
             ax.plot(fitted["speed_kmh"], fitted[column], "s", color=color, markersize=7,
@@ -534,8 +538,10 @@ def predictions_plot(table, measured=None, title=None):
                     markersize=10, markeredgewidth=2, label="the test's residual crush at rest")
         ax.set_xlabel("impact speed [km/h]")
         ax.set_ylabel(ylabel)
+        # from zero: an axis fitted to the data would blow a flat peak's 1 % wiggle up to the panel's height
+        ax.set_ylim(0.0, 1.08 * ax.dataLim.y1)
         ax.grid(True, alpha=0.3)
-        if k == 1:
-            ax.legend(fontsize=8, loc="upper left")
+        if second is not None:
+            ax.legend(fontsize=8, loc="best")
     fig.suptitle(title or "Predictions of the fitted car at other speeds (not measured)")
     return fig

@@ -72,7 +72,7 @@ def runs(options):
     ]
 
 
-CRASH_TEST_BUDGET = {"popsize": 6, "maxiter": 450}  # = lms fit's defaults (a test holds them equal)
+CRASH_TEST_BUDGET = {"popsize": 6, "maxiter": 350}  # = lms fit's defaults (a test holds them equal)
 
 
 def lambda_sensitivity(options):

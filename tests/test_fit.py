@@ -16,7 +16,9 @@ from lms.rating import iso18571
 
 T_END = 0.1  # a shortened crash: the measured pulse is over by 95 ms
 OPTIONS = lms.Options(t_end_s=T_END)
-BUDGET = dict(popsize=2, maxiter=3)
+# a tiny search, held at the test's speed alone: three generations do not find a car that keeps its load
+# paths over 30-70 km/h (the range checks have their own tests in test_physical_fit.py)
+BUDGET = dict(popsize=2, maxiter=3, speed_range_kmh=None)
 
 
 @pytest.fixture(scope="module")
