@@ -23,7 +23,7 @@ from . import design as _design
 from . import jsonout
 from .dataset import COLUMNS, PAPER_DATASET, ProblemsError, load_dataset
 from .files import output_problem, write_atomic
-from .options import BOTTOMING, TWO_WAY, UNLOADING, Options
+from .options import BOTTOMING, MAX_STEPS, TWO_WAY, UNLOADING, Options, steps_problem
 
 
 SEARCH_OBJECTIVE = """objective J (lower is better), in three tiers:
@@ -45,10 +45,13 @@ FIT_OBJECTIVE = """objective J (lower is better), over the window of evaluation 
         (body: mean of the rear-seat crossmembers X, or the --pulse file; engine: top of engine X)
   e_rebound = |rebound_sim - rebound_meas| / V0 (body pulse; delta-V = V0 + rebound, reported)
   e_crush = |C_sim - C_meas| / C_meas, C the body's largest displacement (dynamic crush)
-  e_residual = |R_sim - R_meas| / R_meas, R_meas the test's residual crush (average of the EV5's
-        damage profile DPD1-6), R_sim the body's displacement where it reaches its rebound speed
-  --objective whole (default): J = (1.0 e_body + 0.25 e_engine + 1.0 e_crush + 1.0 e_rebound
-        + 0.5 e_residual) / (sum of the weights of the terms the test measures)
+  --objective whole (default): J = (1.0 e_body + 0.25 e_engine + 1.0 e_crush + 1.0 e_rebound)
+        / (sum of the weights of the terms the test measures)
+  the residual crush is a target, not a term: the test's (average of the EV5's damage profile
+        DPD1-6) against the model's permanent set (clearances plus each member's set at release
+        along the body's last chain to release), which one unloading slope keeps far above it
+constraints over 30-70 km/h (--speed-range): every crush member past its peak force at the
+  lowest speed, every member inside its limits at the highest
   --objective pulses (the fit before physical bounds): J = 0.8 e_body + 0.2 e_engine
   a member breaks its limits: J = 101 + 10 * sum(violations) + the above
 constraints: every member's |d|max / L <= 1, work beyond the crush lengths <= 1 % of E0 (each
@@ -62,8 +65,9 @@ fitted: the members' lambda (as shares summing to 1), gamma, the crush lengths a
   unloading elastic unless --unloading says otherwise.
   The fit before physical bounds: --topology paper --bounds legacy --objective pulses
   --unloading rigid"""
+# lms.fit's POPSIZE and MAXITER (a test holds them equal), here so that the parser does not import scipy
 FIT_POPSIZE = 6
-FIT_MAXITER = 450
+FIT_MAXITER = 350
 
 
 class CliError(Exception):
@@ -142,8 +146,9 @@ SEARCH_NUMBERS = {
     "beyond_length_max": ("--beyond-length-max", float, _share, "[share of E0]"),
     "ke_end_max": ("--ke-end-max", float, _share, "[share of E0]"),
     "lambda_sum_tolerance": ("--lambda-sum-tolerance", float, _share, ""),
-    "popsize": ("--popsize", int, _integer_at_least(1), ""),
-    "maxiter": ("--maxiter", int, _integer_at_least(1), ""),
+    # a generation is popsize x members designs held in memory at once: bounded, as lms fit's, before any work
+    "popsize": ("--popsize", int, _integer_between(1, 1000), ""),
+    "maxiter": ("--maxiter", int, _integer_between(1, 100_000), ""),
     "seed": ("--seed", int, _integer_at_least(0), ""),
 }
 FIT_NUMBERS = {
@@ -163,8 +168,8 @@ SWEEP_NUMBERS = {
     "seed": ("--seed", int, _integer_at_least(0), ""),
     "chunk": ("--chunk", int, _integer_at_least(1), ""),
 }
-# A run larger than this would need gigabytes or hours: refused up front, naming the options.
-MAX_STEPS = 100_000_000
+# A run larger than this would need gigabytes or hours (lms.options.MAX_STEPS steps, this many history rows):
+# refused up front, naming the options.
 MAX_HISTORY_ROWS = 2_000_000
 
 
@@ -315,6 +320,10 @@ def build_parser():
     fit.add_argument("--popsize", default=FIT_POPSIZE, metavar="N", help="population per fitted parameter")
     fit.add_argument("--maxiter", default=FIT_MAXITER, metavar="N", help="generations")
     fit.add_argument("--seed", default=0, metavar="S", help="seed of the search's random numbers")
+    fit.add_argument("--speed-range", default="30:70", metavar="LOW:HIGH|none",
+                     help="speeds the fitted car must keep its load paths over [km/h]: every crush member past its "
+                          "peak force at LOW, every member inside its length at HIGH (lms predict's range); none: "
+                          "the test's speed alone")
     fit.add_argument("--out", metavar="FOLDER", help="write the fitted dataset (mode 'fitted'), fit.json, pulses.csv "
                                                      "and overlay.png")
     fit.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
@@ -383,7 +392,9 @@ def _check_step(design, options, automatic=None, given=()):
     laws = {"unloading='paper-sign'": "--unloading paper-sign", "bottoming='stack'": "--bottoming stack",
             "the stiffest member": "the stiffest member"}
     limits = step_limits(design, options)
-    if automatic is not None and options.n_steps > MAX_STEPS:
+    too_long = steps_problem(options)
+    # an automatic step a law made finer than --dt's default is to blame on the design; the default itself is not
+    if automatic is not None and too_long and min(limits.values()) <= options.dt_s:
         too_many = (f"{automatic}: the largest stable step is {options.dt_s:.3g} s, {options.n_steps:,} steps for "
                     f"--t-end = {options.t_end_s:g}: expected at most {MAX_STEPS:,} steps")
         binding = min(limits, key=limits.get)
@@ -394,7 +405,7 @@ def _check_step(design, options, automatic=None, given=()):
         raise CliError(f"{too_many} (member {member!r} is tuned to {slope:.3g} N/m between {masses}: check masses.csv "
                        f"and members.csv, whose masses and energy indices set it"
                        f"{''.join(f', and {flag}' for flag in given)})")
-    if options.n_steps > MAX_STEPS or options.n_steps // options.record_every > MAX_HISTORY_ROWS:
+    if too_long or options.n_steps // options.record_every > MAX_HISTORY_ROWS:
         raise CliError(f"--t-end = {options.t_end_s:g} at --dt = {options.dt_s:g} (every {options.record_every}-th "
                        f"step kept): expected at most {MAX_STEPS:,} steps and {MAX_HISTORY_ROWS:,} history rows")
     for law, limit in limits.items():
@@ -428,7 +439,7 @@ def _run(args):
         t_end_s=args.t_end, record_every=args.record_every,
     )
     dataset = load_dataset(args.dataset)
-    design = dataset.design(args.mode, gamma=args.gamma, v0_mps=args.v0)
+    design = dataset.design(_mode(dataset, args.mode, args.dataset), gamma=args.gamma, v0_mps=args.v0)
     given = [flag for flag, value in (("--gamma", args.gamma), ("--v0", args.v0)) if value is not None]
     if args.dt is None:  # no step asked for: the largest the laws allow, the history as finely sampled
         from .simulate import at_its_step
@@ -458,7 +469,7 @@ def _run(args):
 
 def _search(args):
     from .dataset import write_dataset
-    from .search import search_energy_indices
+    from .search import search_energy_indices, search_step
 
     _choice(args)
     _numbers(args, SEARCH_NUMBERS)
@@ -467,8 +478,11 @@ def _search(args):
         _outputs([("--out", os.path.join(args.out, name), False) for name in COLUMNS])
     options = Options(unloading=args.unloading, bottoming=args.bottoming, two_way=args.two_way, t_end_s=args.t_end)
     dataset = load_dataset(args.dataset)
-    design = dataset.design(args.mode)
-    members = None if not args.members else [m.strip() for m in args.members.split(",") if m.strip()]
+    design = dataset.design(_mode(dataset, args.mode, args.dataset))
+    members = _member_list(args.members, "--members", design.member_ids)
+    # the run's size at the step the search will take, before its first generation
+    strongest, at_step = search_step(design, options, design.member_ids if members is None else members)
+    _check_step(strongest, at_step, automatic=f"dataset {args.dataset}, mode {args.mode}, every searched λ at 1")
 
     def progress(generation, best, evaluations):
         print(f"generation {generation:3d}/{args.maxiter}: best J = {best:.4f} ({evaluations} designs simulated)",
@@ -477,7 +491,8 @@ def _search(args):
     found = search_energy_indices(design, options, members=members, ke_end_max=args.ke_end_max,
                                   lambda_sum_tolerance=args.lambda_sum_tolerance,
                                   max_crush_ratio=args.max_crush_ratio, beyond_length_max=args.beyond_length_max,
-                                  popsize=args.popsize, maxiter=args.maxiter, seed=args.seed, progress=progress)
+                                  speed_range_kmh=speed_range, popsize=args.popsize, maxiter=args.maxiter,
+                              seed=args.seed, progress=progress)
     # a goal's value is null where it has none (a body that never stops); any other value must be finite
     goals = [{"kind": r.kind, "quantity": r.quantity, "value": r.value if np.isfinite(r.value) else None,
               "limit": r.limit, "sense": r.sense, "met": bool(r.met)} for r in found.goals.itertuples()]
@@ -509,11 +524,12 @@ def _search(args):
 
 
 def _sweep(args):
-    from .sweep import load_space, run_sweep
+    from .sweep import SchedulerError, load_space, run_sweep
 
     _numbers(args, SWEEP_NUMBERS)
     if args.n is None and args.sampler != "factorial":
-        raise CliError(f"--n is required with --sampler {args.sampler}")
+        raise CliError(f"--n is required with --sampler {args.sampler}: expected the number of designs, an integer "
+                       f"from 1 to {MAX_SWEEP_DESIGNS:,} (--sampler factorial alone takes it from the space's levels)")
     _outputs([("--out", args.out, True)])
     if args.scheduler is not None:  # an optional extra: named before anything is read or written
         import importlib.util
@@ -522,13 +538,24 @@ def _sweep(args):
             raise CliError(f"--scheduler = {args.scheduler}: expected the 'sweep' extra (Dask) installed: "
                            "python3 -m pip install -e '.[sweep]'")
     space = load_space(args.space)
-    done = run_sweep(space, args.out, args.n, sampler=args.sampler, seed=args.seed, chunk=args.chunk,
-                     scheduler=args.scheduler, progress=not args.quiet)
+    try:
+        done = run_sweep(space, args.out, args.n, sampler=args.sampler, seed=args.seed, chunk=args.chunk,
+                         scheduler=args.scheduler, progress=not args.quiet)
+    except SchedulerError as error:  # reached before anything is written: named by its option
+        raise CliError(f"--scheduler = {args.scheduler}: expected 'local' or the address of a running Dask scheduler, "
+                       f"e.g. tcp://host:8786 ({error.reason})") from None
     m = done.manifest
     print(f"wrote {m['n']} designs in {m['n_chunks']} chunks to {done.path} ({done.chunks_before} chunks were done, "
           f"{done.designs_run} designs run now in {done.elapsed_s:.1f} s, {done.designs_per_s:,.0f} designs/s; "
           f"dt {m['options']['dt_s']:g} s)")
     return 0
+
+
+def _mode(dataset, mode, folder):
+    """`mode` if `dataset` has it, else CliError naming --mode, its value and the dataset's modes."""
+    if mode not in dataset.modes:
+        raise CliError(f"--mode = {mode}: expected one of {', '.join(dataset.modes)} (the modes of {folder})")
+    return mode
 
 
 def _member_list(text, option, known):
@@ -553,6 +580,13 @@ def _fit(args):
     _numbers(args, FIT_NUMBERS)
     if args.objective not in ("whole", "pulses"):
         raise CliError(f"--objective = {args.objective}: expected one of whole, pulses")
+    # named by their options before any file is read (lms.fit would name its own argument, or the path alone)
+    if args.topology not in _fitting.TOPOLOGIES and not os.path.isdir(args.topology):
+        raise CliError(f"--topology = {args.topology!r}: expected one of {', '.join(_fitting.TOPOLOGIES)} or a dataset "
+                       "folder")
+    speed_range = _speed_range(args.speed_range)
+    if args.bounds not in ("physical", "legacy") and not os.path.isfile(args.bounds):
+        raise CliError(f"--bounds = {args.bounds}: expected physical, legacy or a bounds CSV file (no such file)")
     if args.pulse is not None:
         for option, value in (("--mass", args.mass), ("--speed", args.speed)):
             if value is None:
@@ -594,7 +628,8 @@ def _fit(args):
 
     found = _fitting.fit_test(test, topology=args.topology, bounds=bounds, objective=args.objective,
                               options=options, channels=channels, members=members, lengths=lengths,
-                              popsize=args.popsize, maxiter=args.maxiter, seed=args.seed, progress=progress)
+                              speed_range_kmh=speed_range, popsize=args.popsize, maxiter=args.maxiter,
+                              seed=args.seed, progress=progress)
     summary = found.summary()
     text = jsonout.dumps(summary)  # refuses non-finite numbers before anything is written
     if args.out:
@@ -613,6 +648,19 @@ def _fit(args):
 
 def _stage(text):
     print(f"lms: {text}", file=sys.stderr, flush=True)
+
+
+def _speed_range(text):
+    """--speed-range: 'low:high' [km/h] or 'none'; CliError naming the option."""
+    if text.strip().lower() == "none":
+        return None
+    try:
+        low, high = (float(v) for v in text.split(":"))
+        if not (math.isfinite(low) and math.isfinite(high) and 0 < low < high <= 300):
+            raise ValueError
+    except ValueError:
+        raise CliError(f"--speed-range = {text}: expected low:high with 0 < low < high <= 300 [km/h], or none") from None
+    return (low, high)
 
 
 def _speeds(text):
@@ -639,21 +687,21 @@ def _predict(args):
 
     from . import fit as _fitting
     from . import plots
+    from .crashtest import KMH_PER_MPS
+    from .simulate import at_its_step
 
     _numbers(args, PREDICT_NUMBERS)
+    # every option is checked before the dataset is read and before any warning about it
+    if args.bottoming is not None and args.bottoming not in BOTTOMING:
+        raise CliError(f"--bottoming = {args.bottoming}: expected one of {', '.join(BOTTOMING)}")
     speeds = _speeds(args.speeds)
     _outputs([("--out", args.out, False), ("--figure", args.figure, False)])
     dataset = load_dataset(args.dataset)
-    mode = args.mode or ("fitted" if "fitted" in dataset.modes else dataset.modes[0])
-    if mode not in dataset.modes:
-        raise CliError(f"--mode = {mode}: expected one of {', '.join(dataset.modes)} (the modes of {args.dataset})")
+    mode = _mode(dataset, args.mode or ("fitted" if "fitted" in dataset.modes else dataset.modes[0]), args.dataset)
     design = dataset.design(mode)
     options = _fitting.FIT_OPTIONS
     record = os.path.join(args.dataset, "fit.json")
-    if not os.path.isfile(record):
-        _stage(f"{args.dataset} has no fit.json: the fit's laws are assumed ({options.unloading} unloading, "
-               f"{options.bottoming} bottoming, {options.two_way} mounts)")
-    else:  # the fit's own laws, so that the prediction runs the car it fitted
+    if os.path.isfile(record):  # the fit's own laws, so that the prediction runs the car it fitted
         try:
             with open(record, encoding="utf-8") as handle:
                 stated = json.load(handle)["options"]
@@ -662,11 +710,20 @@ def _predict(args):
         except (OSError, ValueError, KeyError, TypeError) as error:
             raise CliError(f"{record}: expected the fit.json lms fit wrote, with its options ({error})") from None
     if args.t_end is not None:
+        if args.t_end < options.dt_s:  # Options would name its own field, not the option
+            raise CliError(f"--t-end = {args.t_end:g}: expected at least one step of {options.dt_s:g} s")
         options = dataclasses.replace(options, t_end_s=args.t_end)
     if args.bottoming is not None:
-        if args.bottoming not in BOTTOMING:
-            raise CliError(f"--bottoming = {args.bottoming}: expected one of {', '.join(BOTTOMING)}")
         options = dataclasses.replace(options, bottoming=args.bottoming)
+    # each speed runs at its own largest stable step: the finest of them sizes the prediction, before any run
+    finest, speed = min((at_its_step(_fitting.at_speed(design, v / KMH_PER_MPS), options).dt_s, v) for v in speeds)
+    too_long = steps_problem(dataclasses.replace(options, dt_s=finest))
+    if too_long:
+        given = f"--t-end = {options.t_end_s:g}" if args.t_end is not None else f"t_end_s = {options.t_end_s:g} of {record}"
+        raise CliError(f"{given}: expected {too_long} (at {speed:g} km/h, the speed that needs the finest step)")
+    if not os.path.isfile(record):  # said once every option is known to be good
+        _stage(f"{args.dataset} has no fit.json: the fit's laws are assumed ({options.unloading} unloading, "
+               f"{options.bottoming} bottoming, {options.two_way} mounts)")
     _stage(f"predicting {len(speeds)} speeds, {speeds[0]:g}-{speeds[-1]:g} km/h, of {args.dataset} ({mode})")
     table = _fitting.predict(design, speeds, options)
     steps = _fitting.prediction_steps(table)
@@ -679,13 +736,14 @@ def _predict(args):
         print(jsonout.dumps({"dataset": args.dataset, "mode": mode, "options": options.to_dict(),
                              "predictions": _fitting.records(table), "steps": steps}))
         return 0
-    columns = ["speed_kmh", "peak_g", "peak_time_ms", "delta_v_mps", "dynamic_crush_m", "rebound_mps", "restitution",
-               "separation_crush_m", "max_crush_ratio", "most_crushed"]
+    columns = ["speed_kmh", "peak_g", "peak_time_ms", "delta_v_mps", "dynamic_crush_m", "rebound_mps", "car_rebound_mps",
+               "restitution", "separation_crush_m", "max_crush_ratio", "most_crushed"]
     print(table[columns].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
     print("largest step between adjacent speeds: " + ", ".join(f"{k} {v:.3g}" for k, v in steps.items()
                                                               if k != "smooth")
           + ("; smooth" if steps["smooth"] else "; NOT smooth (criterion: peak and crush 10 %, restitution 0.05 "
-                                               "a step and no rise over 0.02)"))
+                                               "a step and no rise over 0.02)")
+          + " (restitution: the car's centre of mass; the body's own is reported as body_restitution)")
     return 0
 
 
@@ -700,7 +758,10 @@ def fit_table(found):
     if vehicle:
         def mm(v):
             return "–" if v is None else f"{1000 * v:.0f} mm"
-        lines.append(f"  vehicle: test mass {vehicle['test_mass_kg']} kg, curb {vehicle['curb_mass_kg']} kg, wheelbase "
+
+        def kg(v):  # a pulse file gives the test mass alone
+            return "–" if v is None else f"{v:.1f} kg"
+        lines.append(f"  vehicle: test mass {kg(vehicle['test_mass_kg'])}, curb {kg(vehicle['curb_mass_kg'])}, wheelbase "
                      f"{mm(vehicle['wheelbase_m'])}, length {mm(vehicle['length_m'])}; front to engine "
                      f"{mm(vehicle['front_to_engine_m'])}, to firewall {mm(vehicle['front_to_firewall_m'])}; residual "
                      f"crush {', '.join(f'{1000 * v:.0f}' for v in vehicle['residual_crush_m']) or '–'} mm (average "

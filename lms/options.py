@@ -12,6 +12,8 @@ from dataclasses import asdict, dataclass
 UNLOADING = ("elastic", "rigid", "paper-sign")
 BOTTOMING = ("elastic", "stiff", "hold", "idle", "stack")
 TWO_WAY = ("prandtl", "clipped")
+# A run of more steps would need hours (a batch or a sweep of them, days): refused before any work.
+MAX_STEPS = 100_000_000
 
 
 @dataclass(frozen=True)
@@ -81,11 +83,11 @@ class Options:
             raise ValueError(f"bottoming = {self.bottoming!r}, expected one of {', '.join(BOTTOMING)}")
         if self.two_way not in TWO_WAY:
             raise ValueError(f"two_way = {self.two_way!r}, expected one of {', '.join(TWO_WAY)}")
-        _check(self, "stiff_factor", self.stiff_factor >= 1, "a finite number >= 1")
-        _check(self, "stack_stiffness_npm", self.stack_stiffness_npm > 0, "a finite number > 0 [N/m]")
-        _check(self, "sign_velocity_mps", self.sign_velocity_mps > 0, "a finite number > 0 [m/s]")
-        _check(self, "dt_s", self.dt_s > 0, "a finite number > 0 [s]")
-        _check(self, "t_end_s", self.t_end_s > 0, "a finite number > 0 [s]")
+        _check(self, "stiff_factor", lambda v: v >= 1, "a finite number >= 1")
+        _check(self, "stack_stiffness_npm", lambda v: v > 0, "a finite number > 0 [N/m]")
+        _check(self, "sign_velocity_mps", lambda v: v > 0, "a finite number > 0 [m/s]")
+        _check(self, "dt_s", lambda v: v > 0, "a finite number > 0 [s]")
+        _check(self, "t_end_s", lambda v: v > 0, "a finite number > 0 [s]")
         if isinstance(self.record_every, bool) or not isinstance(self.record_every, int) or self.record_every < 1:
             raise ValueError(f"record_every = {self.record_every!r}, expected an integer >= 1")
         if self.t_end_s < self.dt_s:
@@ -100,7 +102,20 @@ class Options:
         return asdict(self)
 
 
+def steps_problem(options):
+    """Why a run under `options` is too long to start, or None: more than `MAX_STEPS` steps.
+
+    The one size check of a run, a search and a sweep (each names its own options around it).
+    """
+    if options.n_steps <= MAX_STEPS:
+        return None
+    return (f"at most {MAX_STEPS:,} steps ({options.n_steps:,} steps of {options.dt_s:.3g} s to "
+            f"{options.t_end_s:g} s)")
+
+
 def _check(options, name, ok, expected):
+    """ValueError naming `name` unless its value is a finite number (not a bool, not text) that `ok` accepts."""
     value = getattr(options, name)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or not ok:
+    # the type first: `ok` would compare a string (a quoted number in a TOML file) and raise TypeError
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or not ok(value):
         raise ValueError(f"{name} = {value!r}, expected {expected}")

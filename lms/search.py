@@ -176,6 +176,22 @@ def goal_table(result, limits):
     return frame
 
 
+def search_step(design, options, members, high=1.0):
+    """The design whose laws need the finest step (every searched λ at `high`) and the options at that step.
+
+    Every candidate of a search within λ <= `high` allows the step (`lms.simulate.largest_step`);
+    the command line checks the run's size on them before the search starts.
+
+    Returns
+    -------
+    (lms.Design, lms.Options)
+    """
+    strongest = design
+    for member in members:
+        strongest = strongest.with_member(member, energy_index=high)
+    return strongest, dataclasses.replace(options, dt_s=largest_step(strongest, options))
+
+
 def search_energy_indices(design, options=None, *, members=None, bounds=(0.0, 1.0), ke_end_max=0.01,
                           lambda_sum_tolerance=0.02, max_crush_ratio=1.0, beyond_length_max=0.01, popsize=10,
                           maxiter=30, seed=0, progress=None):
@@ -258,10 +274,7 @@ def search_energy_indices(design, options=None, *, members=None, bounds=(0.0, 1.
         if progress is not None:
             progress(len(generations), float(intermediate_result.fun), counter["evaluations"])
 
-    strongest = design
-    for member in members:
-        strongest = strongest.with_member(member, energy_index=high)
-    options = dataclasses.replace(options, dt_s=largest_step(strongest, options))
+    _, options = search_step(design, options, members, high)
 
     x0 = np.clip([design.member(m).energy_index for m in members], low, high)
     start_objective = float(cost(np.asarray(x0)[:, None])[0])

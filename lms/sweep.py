@@ -35,7 +35,9 @@ killed sweep resumes where it stopped and gives exactly the rows of an unbroken 
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import difflib
 import hashlib
 import itertools
 import json
@@ -54,8 +56,8 @@ import numpy as np
 
 from . import design as _design
 from . import layout
-from .dataset import PAPER_DATASET, ProblemsError, load_dataset
-from .options import Options
+from .dataset import PAPER_DATASET, DatasetError, ProblemsError, load_dataset, read_text
+from .options import Options, steps_problem
 from .result import resolved
 from .simulate import STACK_STEPS_PER_RADIAN, run_arrays, summary_frame, too_coarse
 from .tuning import steady_force
@@ -108,6 +110,9 @@ MIN_CHUNKS = 32
 MAX_CHUNK = 4096
 MANIFEST = "_manifest.json"
 FORMAT = "lms-sweep/1"
+# What a resumed sweep must share with the one it resumes; a digest of them stamps every part file.
+RESUME_KEYS = ("format", "space_sha256", "design_sha256", "n", "seed", "sampler", "chunk", "options")
+PART_KEY = b"lms-sweep"
 
 
 @dataclass(frozen=True)
@@ -357,47 +362,71 @@ def load_space(path):
     -------
     Space
 
+    A relative ``dataset`` path is resolved from the space file's folder, not from the working
+    directory, so that a space file and its dataset can move together.
+
     Raises
     ------
     SpaceError
-        Listing every bad entry with file, line, table, key, value and expectation.
-    lms.DatasetError
-        If the dataset folder it names is invalid.
+        Listing every bad entry with file, line, table, key, value and expectation; a file that
+        is not UTF-8 text or not TOML alone; a dataset folder that does not exist or is invalid
+        named by the space file's ``dataset`` key, followed by the dataset's own problems.
     """
     path = Path(path)
     name = str(path)
     if not path.is_file():
         raise SpaceError(name, [SpaceProblem(name, None, None, None, None, "a TOML space file")])
-    text = path.read_text(encoding="utf-8")
+    unreadable = []
+    text = read_text(path, unreadable)  # UTF-8 (a BOM allowed), else the line of the first byte that is not
+    if text is None:
+        raise SpaceError(name, unreadable)
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise SpaceError(name, [SpaceProblem(name, None, None, None, None, f"valid TOML ({error})")]) from None
     lines = _locate(text)
     problems = []
+    meant = set()  # (table, index, key) a typo'd key was probably meant as: its absence is not reported again
 
     def add(table, index, key, value, expected):
+        if value is None and (table, index, key) in meant:
+            return
         line = lines.get(((table, index), key)) or lines.get(((table, index), None))
         label = None if table is None else (f"[[{table}]] {index + 1}" if index is not None else f"[{table}]")
         problems.append(SpaceProblem(name, line, label, key, value, expected))
 
+    def unknown(table, index, key, value, known, given, what):
+        close = difflib.get_close_matches(str(key), [k for k in known if k not in given], n=1)
+        if close:
+            meant.add((table, index, close[0]))
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        add(table, index, key, value, f"{what}: one of {', '.join(known)}{hint}")
+
     for key in doc:
         if key not in TOP_KEYS:
-            add(None, None, key, doc[key], f"a known key: one of {', '.join(TOP_KEYS)}")
+            unknown(None, None, key, doc[key], TOP_KEYS, doc, "a known key")
     folder = doc.get("dataset")
     if folder is None:
         folder = PAPER_DATASET
     elif not isinstance(folder, str) or not folder:
-        add(None, None, "dataset", folder, "a dataset folder, relative to the space file")
+        add(None, None, "dataset", folder, "a dataset folder, relative to the space file's folder")
         folder = None
     else:
         folder = (path.parent / folder).resolve()
+        if not folder.is_dir():
+            add(None, None, "dataset", doc["dataset"], f"a dataset folder, relative to the space file's folder "
+                                                       f"({folder} is not a folder)")
     mode = doc.get("mode")
     if not isinstance(mode, str):
         add(None, None, "mode", mode, "the structural mode to vary, e.g. \"normal\"")
     if problems:
         raise SpaceError(name, problems)
-    dataset = load_dataset(folder)
+    try:
+        dataset = load_dataset(folder)
+    except DatasetError as error:  # said as the space file's: the folder came from its dataset key
+        add(None, None, "dataset", doc.get("dataset", str(folder)),
+            f"a valid dataset folder ({folder} has the {len(error.problems)} problem(s) below)")
+        raise SpaceError(name, problems + error.problems) from None
     if mode not in dataset.modes:
         add(None, None, "mode", mode, f"a mode of {folder}: one of {', '.join(dataset.modes)}")
         raise SpaceError(name, problems)
@@ -410,7 +439,7 @@ def load_space(path):
         settings = {}
     for key in settings:
         if key not in OPTION_KEYS:
-            add("options", None, key, settings[key], f"an option: one of {', '.join(OPTION_KEYS)}")
+            unknown("options", None, key, settings[key], OPTION_KEYS, settings, "an option")
     step = settings.get("step", "flag")
     if step not in STEP_RULES:
         add("options", None, "step", step, f"one of {', '.join(STEP_RULES)}")
@@ -421,6 +450,11 @@ def load_space(path):
         message = str(error)
         key = message.split(" ", 1)[0] if message.split(" ", 1)[0] in fields else None
         add("options", None, key, fields.get(key), message.split("expected ", 1)[-1] if key else message)
+    else:
+        too_long = steps_problem(options)  # the size check of lms run, before anything is sampled or written
+        if too_long:
+            key = "t_end_s" if "t_end_s" in fields else "dt_s" if "dt_s" in fields else None
+            add("options", None, key, fields.get(key), too_long)
 
     entries = doc.get("parameter", [])
     if not isinstance(entries, list) or not entries:
@@ -428,7 +462,7 @@ def load_space(path):
         entries = []
     parameters, seen = [], set()
     for i, entry in enumerate(entries):
-        parameter = _parameter(entry, i, design, add, lines, problems)
+        parameter = _parameter(entry, i, design, add, unknown, lines, problems)
         if parameter is None:
             continue
         if parameter.name in seen:
@@ -441,15 +475,15 @@ def load_space(path):
     return Space(name, text, design, tuple(parameters), options, step, str(folder))
 
 
-def _parameter(entry, i, design, add, lines, problems):
-    """One [[parameter]] table as a Parameter, or None after adding its problems."""
+def _parameter(entry, i, design, add, unknown, lines, problems):
+    """One [[parameter]] table as a Parameter, or None after adding its problems (`unknown`: a key it has no use for)."""
     if not isinstance(entry, dict):
         add("parameter", i, None, entry, "a table with name, distribution and low/high or levels")
         return None
     before = len(problems)
     for key in entry:
         if key not in PARAMETER_KEYS:
-            add("parameter", i, key, entry[key], f"a parameter key: one of {', '.join(PARAMETER_KEYS)}")
+            unknown("parameter", i, key, entry[key], PARAMETER_KEYS, entry, "a parameter key")
     name = entry.get("name")
     if not isinstance(name, str):
         add("parameter", i, "name", name, f"a parameter name: one of {', '.join(KIND_NAMES)}")
@@ -892,6 +926,11 @@ def run_sweep(space, out, n=None, *, sampler="sobol", seed=0, chunk=None, schedu
     values = space.sample(n, sampler, seed)
     n = len(values)
     options = space.options_for(values)
+    too_long = steps_problem(options)  # lms run's size check, before anything is written
+    if too_long:
+        finest = " (step = \"finest\": the finest any sample needs)" if options.dt_s != space.options.dt_s else ""
+        raise ValueError(f"{space.path}: every sample runs at dt_s = {options.dt_s:.3g} s{finest} to t_end_s = "
+                         f"{options.t_end_s:g} s: expected {too_long}")
     out = Path(out)
     previous = _read_manifest(out)
     if chunk is None:
@@ -901,34 +940,41 @@ def run_sweep(space, out, n=None, *, sampler="sobol", seed=0, chunk=None, schedu
     chunk = int(chunk)
     manifest = _manifest(space, n, seed, sampler, chunk, options)
     if previous is not None:
-        for key in ("format", "space_sha256", "design_sha256", "n", "seed", "sampler", "chunk", "options"):
+        for key in RESUME_KEYS:
             if previous.get(key) != manifest[key]:
                 raise ValueError(f"{out} holds another sweep ({key} {previous.get(key)!r} there, {manifest[key]!r} now): "
                                  "expected the same space, n, seed, sampler, chunk and options to resume, or another out")
-    else:
-        if out.exists() and (not out.is_dir() or any(out.iterdir())):
-            raise ValueError(f"{out} exists and is not a sweep (no {MANIFEST}): expected a new or empty folder")
-        _write_json(out / MANIFEST, manifest)
-    for stale in out.glob(".part-*.tmp"):  # a part being written when the sweep was killed
-        stale.unlink()
+    elif out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise ValueError(f"{out} exists and is not a sweep (no {MANIFEST}): expected a new or empty folder")
+    fingerprint = _fingerprint(manifest)
     n_chunks = manifest["n_chunks"]
-    done = {k for k in range(n_chunks) if _part_ok(out, k, chunk, n)}
+    if previous is not None:  # every part found is checked before any work: one from elsewhere is named
+        columns = list(evaluate(space, values[:0], options).columns)
+        done = {k for k in range(n_chunks) if _part_ok(out, k, chunk, n, fingerprint, columns)}
+    else:
+        done = set()
     todo = [k for k in range(n_chunks) if k not in done]
-    bar = _Progress(n, sum(_rows(k, chunk, n) for k in done), progress)
+    # the cluster is reached before the manifest is written: a bad address leaves nothing behind
+    with _cluster(scheduler) as client:
+        if previous is None:
+            _write_json(out / MANIFEST, manifest)
+        for stale in out.glob(".part-*.tmp"):  # a part being written when the sweep was killed
+            stale.unlink()
+        bar = _Progress(n, sum(_rows(k, chunk, n) for k in done), progress)
 
-    def write(k, frame):
-        _write_part(out, k, frame)
-        bar.update(len(frame))
+        def write(k, frame):
+            _write_part(out, k, frame, fingerprint)
+            bar.update(len(frame))
 
-    try:
-        if scheduler is None:
-            for k in todo:
-                lo, hi = k * chunk, min(n, (k + 1) * chunk)
-                write(k, evaluate(space, values[lo:hi], options, start=lo))
-        else:
-            _run_dask(space, values, options, chunk, todo, scheduler, write)
-    finally:
-        bar.close()
+        try:
+            if client is None:
+                for k in todo:
+                    lo, hi = k * chunk, min(n, (k + 1) * chunk)
+                    write(k, evaluate(space, values[lo:hi], options, start=lo))
+            else:
+                _run_dask(client, space, values, options, chunk, todo, write)
+        finally:
+            bar.close()
     designs = sum(_rows(k, chunk, n) for k in todo)
     return SweepResult(out, manifest, len(done), len(todo), designs, time.perf_counter() - started)
 
@@ -950,8 +996,19 @@ def read_sweep(path, columns=None):
     if missing:
         raise ValueError(f"sweep {path} is incomplete: {len(missing)} of {len(parts)} chunks missing (first "
                          f"{missing[0]}); expected all, run the same sweep again to resume it")
-    table = pa.concat_tables([pq.read_table(p, columns=columns) for p in parts])
-    return table.to_pandas()
+    fingerprint = _fingerprint(manifest)
+    first = None
+    for k in range(manifest["n_chunks"]):  # every part of this sweep, all of one schema (the first part's)
+        _part_ok(path, k, manifest["chunk"], manifest["n"], fingerprint, first)
+        if first is None:
+            first = _part_schema(_part(path, k)).names
+    tables = []
+    for p in parts:
+        try:
+            tables.append(pq.read_table(p, columns=columns))
+        except (pa.ArrowException, OSError) as error:
+            raise ValueError(f"{p}: expected a Parquet part of sweep {path} ({' '.join(str(error).split())})") from None
+    return pa.concat_tables(tables).to_pandas()
 
 
 def _manifest(space, n, seed, sampler, chunk, options):
@@ -976,11 +1033,34 @@ def _manifest(space, n, seed, sampler, chunk, options):
     }
 
 
+def _fingerprint(manifest):
+    """What a part must carry to belong to the sweep of `manifest`: a digest of its definition (`RESUME_KEYS`)."""
+    definition = json.dumps({key: manifest[key] for key in RESUME_KEYS}, sort_keys=True)
+    return hashlib.sha256(definition.encode("utf-8")).hexdigest()
+
+
 def _read_manifest(out):
+    """The manifest of a sweep folder (None if it has none), checked to be one lms sweep wrote."""
     path = Path(out) / MANIFEST
     if not path.is_file():
         return None
-    return json.loads(path.read_text(encoding="utf-8"))
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(f"{path}: expected the JSON manifest lms sweep wrote ({error}); delete the folder or "
+                         "choose another out") from None
+    required = (*RESUME_KEYS, "n_chunks")
+    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT or any(k not in manifest for k in required):
+        found = type(manifest).__name__ if not isinstance(manifest, dict) else (
+            f"format {manifest.get('format')!r}, keys {', '.join(sorted(map(str, manifest))) or 'none'}")
+        raise ValueError(f"{path}: expected a JSON object of format {FORMAT!r} with {', '.join(required)} (found "
+                         f"{found}); delete the folder or choose another out")
+    ok = all(isinstance(manifest[k], int) and not isinstance(manifest[k], bool) and manifest[k] >= 1
+             for k in ("n", "chunk", "n_chunks")) and manifest["n_chunks"] == math.ceil(manifest["n"] / manifest["chunk"])
+    if not ok:
+        raise ValueError(f"{path}: expected integers n, chunk >= 1 and n_chunks = ceil(n / chunk) (found n "
+                         f"{manifest['n']!r}, chunk {manifest['chunk']!r}, n_chunks {manifest['n_chunks']!r})")
+    return manifest
 
 
 def _write_json(path, data):
@@ -997,25 +1077,60 @@ def _rows(k, chunk, n):
     return min(n, (k + 1) * chunk) - k * chunk
 
 
-def _part_ok(out, k, chunk, n):
-    """True if chunk k's part file exists with its rows (a renamed part is complete)."""
+def _part_schema(path):
+    """The Arrow schema of a part file, or ValueError naming it (junk, truncated: not Parquet)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    try:
+        return pq.read_schema(path)
+    except (pa.ArrowException, OSError) as error:
+        raise ValueError(f"{path}: expected a Parquet part lms sweep wrote ({' '.join(str(error).split())}); delete "
+                         "it to run its chunk again") from None
+
+
+def _part_ok(out, k, chunk, n, fingerprint, columns=None):
+    """True if chunk k's part file exists; ValueError naming it unless it is this sweep's (a renamed part is complete).
+
+    A part must be Parquet, carry this sweep's `fingerprint` and chunk number, hold the chunk's
+    rows and, if `columns` are given, exactly those columns.
+    """
     import pyarrow.parquet as pq
 
     path = _part(out, k)
     if not path.is_file():
         return False
+    schema = _part_schema(path)
+    try:
+        stamp = json.loads((schema.metadata or {}).get(PART_KEY, b"null"))
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        stamp = None
+    expected = {"fingerprint": fingerprint, "chunk": k}
+    if stamp != expected:
+        found = "no sweep's stamp" if not isinstance(stamp, dict) else (
+            f"chunk {stamp.get('chunk')!r} of sweep {str(stamp.get('fingerprint'))[:12]}")
+        raise ValueError(f"{path}: expected chunk {k} of this sweep (fingerprint {fingerprint[:12]}), found {found}: "
+                         "a part of another sweep; delete it to run its chunk again")
+    if columns is not None and schema.names != list(columns):
+        raise ValueError(f"{path}: expected the columns {', '.join(columns)}; found {', '.join(schema.names)}")
     rows = pq.read_metadata(path).num_rows
     if rows != _rows(k, chunk, n):
         raise ValueError(f"{path} has {rows} rows, expected {_rows(k, chunk, n)}: not a part of this sweep")
     return True
 
 
-def _write_part(out, k, frame):
-    """Write chunk k under a temporary name (.part-NNNNNN.parquet.*.tmp) and rename it into place."""
+def _write_part(out, k, frame, fingerprint):
+    """Write chunk k under a temporary name (.part-NNNNNN.parquet.*.tmp) and rename it into place.
+
+    The part carries its sweep's `fingerprint` and its chunk number in the file's metadata
+    (`PART_KEY`), so that a resume can tell it from a part of another sweep.
+    """
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     table = pa.Table.from_pandas(frame, preserve_index=False)
+    stamp = json.dumps({"fingerprint": fingerprint, "chunk": k}, sort_keys=True).encode("utf-8")
+    table = table.replace_schema_metadata({**(table.schema.metadata or {}), PART_KEY: stamp})
     path = _part(out, k)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
@@ -1046,42 +1161,67 @@ def _threads_per_task(client):
     return max(1, min(total // threads for total, threads in per_host.values())) if per_host else 1
 
 
-def _run_dask(space, values, options, chunk, todo, scheduler, write):
-    """Evaluate the chunks `todo` on a Dask cluster, writing each part as it comes back."""
-    from distributed import Client, LocalCluster, as_completed
+class SchedulerError(ValueError):
+    """The Dask scheduler of a sweep cannot be reached (`scheduler`: as given; `reason`: why)."""
+
+    def __init__(self, scheduler, reason):
+        self.scheduler, self.reason = scheduler, reason
+        super().__init__(f"scheduler = {scheduler!r}: expected None, 'local', the address of a running Dask "
+                         f"scheduler (tcp://host:8786) or a distributed.Client ({reason})")
+
+
+@contextlib.contextmanager
+def _cluster(scheduler):
+    """The Dask client of `scheduler` (None: this process), connected on entry and closed on exit if opened here."""
+    if scheduler is None:
+        yield None
+        return
+    from distributed import Client, LocalCluster
 
     cluster = None
     if isinstance(scheduler, Client):
         client = scheduler
-    elif scheduler == "local":
-        cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
-        client = Client(cluster)
-    elif isinstance(scheduler, str):
-        client = Client(scheduler)
+    elif not isinstance(scheduler, str):
+        raise SchedulerError(scheduler, f"a {type(scheduler).__name__}")
     else:
-        raise ValueError(f"scheduler = {scheduler!r}, expected None, 'local', a scheduler address or a "
-                         "distributed.Client")
+        try:
+            if scheduler == "local":
+                cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                                       dashboard_address=None)
+                client = Client(cluster)
+            else:
+                client = Client(scheduler)
+        except (OSError, ValueError, TypeError) as error:  # a malformed address, no scheduler there, a timeout
+            if cluster is not None:
+                cluster.close()
+            raise SchedulerError(scheduler, " ".join(str(error).split()) or type(error).__name__) from None
     try:
-        threads = _threads_per_task(client)
-        n = len(values)
-        in_flight = max(2, 2 * sum(w["nthreads"] for w in client.scheduler_info(n_workers=-1)["workers"].values()))
-        pending = list(todo)
-
-        def submit(k):
-            lo, hi = k * chunk, min(n, (k + 1) * chunk)
-            return client.submit(_evaluate_task, space, values[lo:hi], options, lo, k, threads, pure=False)
-
-        queue = as_completed([submit(pending.pop(0)) for _ in range(min(in_flight, len(pending)))])
-        for future in queue:
-            k, frame = future.result()
-            write(k, frame)
-            if pending:
-                queue.add(submit(pending.pop(0)))
+        yield client
     finally:
         if cluster is not None:
             client.close()
             cluster.close()
+
+
+def _run_dask(client, space, values, options, chunk, todo, write):
+    """Evaluate the chunks `todo` on the cluster of a Dask `client`, writing each part as it comes back."""
+    from distributed import as_completed
+
+    threads = _threads_per_task(client)
+    n = len(values)
+    in_flight = max(2, 2 * sum(w["nthreads"] for w in client.scheduler_info(n_workers=-1)["workers"].values()))
+    pending = list(todo)
+
+    def submit(k):
+        lo, hi = k * chunk, min(n, (k + 1) * chunk)
+        return client.submit(_evaluate_task, space, values[lo:hi], options, lo, k, threads, pure=False)
+
+    queue = as_completed([submit(pending.pop(0)) for _ in range(min(in_flight, len(pending)))])
+    for future in queue:
+        k, frame = future.result()
+        write(k, frame)
+        if pending:
+            queue.add(submit(pending.pop(0)))
 
 
 class _Progress:

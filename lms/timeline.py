@@ -369,6 +369,41 @@ def has_blueprint(path):
     return bool(RrdReader(str(path)).blueprints())
 
 
+# An .rrd file opens with rerun's FileHeader: the FourCC b"RRF2", the writer's version and its encoding options,
+# 4 bytes each (re_log_encoding); the messages follow.
+RRD_MAGIC = b"RRF2"
+RRD_HEADER_BYTES = 12
+
+
+def check_recording(path):
+    """Raise ValueError naming `path` unless it is a Rerun recording that decodes to its end.
+
+    Its first bytes must be rerun's header (`RRD_MAGIC`, `RRD_HEADER_BYTES` in all) and its
+    messages must decode (`rerun.chunk.RrdReader`), with at least one store: an empty, junk or
+    truncated file is refused here rather than served to a viewer that only logs "Not an RRD file".
+    """
+    import warnings
+
+    from rerun.chunk import RrdReader
+
+    path = Path(path)
+    with open(path, "rb") as handle:
+        head = handle.read(RRD_HEADER_BYTES)
+    if len(head) < RRD_HEADER_BYTES or not head.startswith(RRD_MAGIC):
+        found = "an empty file" if not head else f"{len(head)} bytes" if head.startswith(RRD_MAGIC) else (
+            f"a file starting {head[:4]!r}")
+        raise ValueError(f"{path}: expected a Rerun recording (.rrd, starting with rerun's header {RRD_MAGIC!r}, as "
+                         f"lms run --rerun writes); found {found}")
+    try:
+        with warnings.catch_warnings():  # a recording of an older rerun (no footer) is read by a whole-file scan
+            warnings.simplefilter("ignore")
+            for _ in RrdReader(str(path)).stream():
+                pass
+    except (RuntimeError, ValueError, OSError) as error:
+        raise ValueError(f"{path}: expected a Rerun recording that decodes to its end ({' '.join(str(error).split())})"
+                         ) from None
+
+
 def free_port(bind="127.0.0.1"):
     """A TCP port free on `bind` now (the system's pick for port 0); a busy default cannot then block a viewer."""
     import socket
@@ -406,12 +441,15 @@ def view(path, web=False, bind="127.0.0.1", port=None, web_port=None):
     ------
     FileNotFoundError
         If the file does not exist.
+    ValueError
+        If it is not a Rerun recording (`check_recording`), before any viewer starts.
     RuntimeError
         If no native viewer can start here (no display) and `web` is false.
     """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no recording at {path}")
+    check_recording(path)
     if not web and sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise RuntimeError(f"no display for the native Rerun viewer here; use `lms view --web {path}` to serve it "
                            "to a browser, or open the file on a machine with a screen")

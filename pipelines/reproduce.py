@@ -201,7 +201,7 @@ def build(out, options, log=print, steps=None, argv=None):
     recorded in the manifest.
     """
     import lms
-    from lms import claims, provenance, report, study
+    from lms import claims, report, study
 
     out = Path(out).resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -270,13 +270,32 @@ def build(out, options, log=print, steps=None, argv=None):
         log(f"[{total}/{total}] report: done in {wall['report']:.1f} s "
             f"({int(evaluation['holds'].sum())} of {len(evaluation)} claims hold)", flush=True)
         (staging / OWNER_FILE).unlink()
-        manifest = provenance.manifest(staging, options, wall, argv=argv)
-        (staging / "manifest.json").write_text(json.dumps(manifest, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+        write_manifest(staging, options, wall, argv, log)
         _replace(staging, out)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
     return out
+
+
+def write_manifest(folder, options, wall, argv=None, log=print):
+    """Write `folder`/manifest.json; if the manifest cannot be made, one that says why, keeping the build.
+
+    The results are finished when this runs: a failure of the bookkeeping (a package's metadata, git,
+    a value JSON refuses) is reported and recorded, never a reason to throw the build away.
+    """
+    from lms import provenance
+
+    try:
+        text = json.dumps(provenance.manifest(folder, options, wall, argv=argv), indent=2, allow_nan=False)
+    except Exception as error:  # noqa: BLE001 - whatever it is, it is recorded and the build kept
+        reason = f"{type(error).__name__}: {error}"
+        log(f"warning: the manifest is incomplete ({reason}); the results are kept", flush=True)
+        text = json.dumps({"incomplete": reason, "command": list(sys.argv if argv is None else argv),
+                           "options": options.to_dict(),
+                           "wall_time_s": {name: round(seconds, 3) for name, seconds in wall.items()},
+                           "outputs": provenance.checksums(folder, exclude=("manifest.json",))}, indent=2)
+    (folder / "manifest.json").write_text(text + "\n", encoding="utf-8")
 
 
 FIGURE_CAPTIONS = {

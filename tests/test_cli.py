@@ -89,7 +89,8 @@ def test_history_csv(tmp_path, capsys):
     [
         (["run", "--mode", "normal", "--unloading", "plastic"],
          "--unloading = plastic: expected one of elastic, rigid, paper-sign"),
-        (["run", "--mode", "sideways"], "unknown mode 'sideways'"),
+        # in the house form, as lms predict and lms search say it: the option, its value, the dataset's modes
+        (["run", "--mode", "sideways"], "--mode = sideways: expected one of normal, reversed (the modes of "),
         (["run", "--mode", "normal", "--dt", "-1"], "--dt = -1: expected a finite number > 0 [s]"),
         (["run", "--mode", "normal", "--v0", "abc"], "--v0 = abc: expected a finite number > 0 [m/s]"),
         (["run"], "the following arguments are required: --mode"),
@@ -167,7 +168,8 @@ def test_negative_number_is_parsed_as_a_value(capsys):
 
 @pytest.mark.parametrize("args,text", [
     (["--ke-end-max", "1.5"], "--ke-end-max = 1.5: expected a number in (0, 1) [share of E0]"),
-    (["--popsize", "many"], "--popsize = many: expected an integer >= 1"),
+    # bounded since issue 24 (a generation is held in memory at once), as lms fit's
+    (["--popsize", "many"], "--popsize = many: expected an integer from 1 to 1,000"),
     (["--max-crush-ratio", "-1e-3"], "--max-crush-ratio = -1e-3: expected a finite number > 0"),
 ])
 def test_bad_search_option_is_named(capsys, args, text):
