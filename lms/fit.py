@@ -56,7 +56,7 @@ import pandas as pd
 from . import search as _search
 from .options import Options
 from .dataset import DATA_DIR, PAPER_DATASET
-from .pulse import STANDARD_GRAVITY, cfc_filter, channel_pulse, integrate, pulse_metrics, separation_index
+from .pulse import STANDARD_GRAVITY, cfc_filter, channel_pulse, integrate, pulse_metrics
 
 PULSE_CHANNEL = "BODY X"  # the one channel of a pulse file (lms.crashtest.read_pulse)
 # The channels of an NHTSA test that give each mass's pulse, averaged (J211's CFC 60 for structure).
@@ -65,10 +65,13 @@ CHANNELS = {"body": ("LEFT REAR SEAT CROSSMEMBER X", "RIGHT REAR SEAT CROSSMEMBE
 # compartment's deceleration), the engine's a check on how the front end loads it; dynamic crush
 # and rebound are what a crash engineer reads first and what a prediction must carry to other
 # speeds (ΔV is not a term of its own: ΔV = V0 + rebound whenever the car rebounds, so it would count
-# the rebound twice; it is reported); the residual crush (measured at rest, across a curved front)
-# weighs less. "pulses": the fit before issue 20, pulses alone.
+# the rebound twice; it is reported). The residual crush is a target, not a term: its stand-in in a
+# search, the body's displacement where it reaches its rebound speed, is not a permanent set (in free
+# flight after the car left the barrier it falls where the window ends), and the model's permanent
+# set (`permanent_set`, one elastic slope under p <= 0.2) cannot spring back what a real front end
+# does, so a term would trade the rebound for it. "pulses": the fit before issue 20, pulses alone.
 OBJECTIVES = {
-    "whole": {"body": 1.0, "engine": 0.25, "dynamic_crush": 1.0, "rebound": 1.0, "residual_crush": 0.5},
+    "whole": {"body": 1.0, "engine": 0.25, "dynamic_crush": 1.0, "rebound": 1.0},
     "pulses": {"body": 0.8, "engine": 0.2},
 }
 WEIGHTS = OBJECTIVES["pulses"]
@@ -273,10 +276,12 @@ class FitResult:
 
     @property
     def ratings(self):
+        """The fitted pulses' ISO/TS 18571 ratings against the test's, by mass (`Comparison.ratings`)."""
         return self.comparison.ratings
 
     @property
     def objective(self):
+        """The fitted car's objective J (`Comparison.objective`)."""
         return self.comparison.objective
 
     def predictions(self, speeds_kmh=PREDICTION_SPEEDS_KMH):
@@ -638,12 +643,56 @@ def _term_errors(simulated, targets, v0_mps):
 
 
 def _simulated_terms(t, body_g, v0_mps, inside):
-    """ΔV, crush, rebound and separation crush of (rows, n) filtered body pulses over the window."""
+    """ΔV, crush and rebound of (rows, n) filtered body pulses over the window."""
     tt = t[inside]
     v, x = integrate(tt, body_g[:, inside] * STANDARD_GRAVITY, v0_mps)
-    k = separation_index(x, v)
     return {"delta_v": v0_mps - v.min(axis=1), "dynamic_crush": x.max(axis=1),
-            "rebound": np.maximum(0.0, -v.min(axis=1)), "residual_crush": x[np.arange(len(k)), k]}
+            "rebound": np.maximum(0.0, -v.min(axis=1))}
+
+
+# The residual crush a test measures at rest is the front end's permanent set. In the model a one-way
+# member releases the body at the deformation where its unloading force reaches zero; the body's front
+# is then as short as its last chain to release: its clearances closed (the bumper's travel does not
+# come back) plus each member's deformation at release. Mounts (two-way) are taken to spring back.
+def permanent_set(result):
+    """The model's residual crush: the permanent set of the body's front end, and of each member.
+
+    Parameters
+    ----------
+    result : lms.CrashResult
+
+    Returns
+    -------
+    residual_m : float
+        The largest, over the body's chains to the barrier (`lms.bounds.chains`) whose one-way members
+        all took load, of Σ (clearance + deformation at release); NaN if a member of such a chain is
+        still loaded at the end of the run. [m]
+    sets : dict
+        ``{member: deformation at release}`` of each one-way member that took load (its first
+        recorded deformation at zero force after its largest; NaN if still loaded at the end): the
+        member's permanent set, to one record interval of its unloading. [m]
+    """
+    from .bounds import chains
+
+    design, history = result.design, result.history
+    sets = {}
+    for m in design.members:
+        if m.two_way:
+            continue
+        d = history[f"deformation_{m.id}_m"].to_numpy()
+        f = history[f"force_{m.id}_N"].to_numpy()
+        peak = int(np.argmax(d))
+        if not d[peak] > 0:
+            continue  # never took load
+        released = np.flatnonzero(f[peak:] == 0.0)
+        sets[m.id] = float(d[peak + released[0]]) if released.size else float("nan")
+    body = next((m.id for m in design.masses if not m.at_barrier), None)
+    totals = []
+    for chain in chains(design, body) if body is not None else ():
+        one_way = [design.member(i) for i in chain if not design.member(i).two_way]
+        if one_way and all(m.id in sets for m in one_way):
+            totals.append(sum(m.clearance_m + sets[m.id] for m in one_way))
+    return (max(totals) if totals else float("nan")), sets
 
 
 # The fitted car keeps its load paths over the speeds it is asked to predict (issue 20): a member
@@ -790,6 +839,7 @@ def compare(design, measured, options=None, *, weights=None, window_s=None, cfc=
     if "body" in masses:
         body_terms = {k: float(v[0]) for k, v in
                       _simulated_terms(t, simulated["body"].to_numpy()[None, :], design.v0_mps, inside).items()}
+        body_terms["residual_crush"] = permanent_set(result)[0]
     term_errors = {k: float(v) for k, v in _term_errors(body_terms, targets, design.v0_mps).items()}
     errors.update(term_errors)
     frame = pd.DataFrame({"max_crush_ratio_" + m: [float(r)] for m, r in zip(design.member_ids,
@@ -1075,9 +1125,9 @@ def fit_test(test, design=None, *, topology=None, bounds="physical", objective="
             a = np.where(failed[:, None], 0.0, acc[mass])
             pulses[mass] = filtered_decel(t, a, cfc)
             errors[mass] = _errors(pulses[mass], reference["measured"][mass], reference["inside"])
-        if targets:
+        if targets:  # the terms of J (the residual crush is a target only: OBJECTIVES)
             errors.update(_term_errors(_simulated_terms(t, pulses["body"], start.v0_mps, reference["inside"]),
-                                       targets, start.v0_mps))
+                                       {k: v for k, v in targets.items() if k in weights}, start.v0_mps))
         matrix = np.stack([errors[k] for k in terms], axis=1)
         violations = _search.member_violations(summary, start.member_ids, max_crush_ratio, beyond_length_max)
         excess = resolved.path_excess(start, fields["crush_length_m"], fields["clearance_m"])[:, None]
@@ -1413,9 +1463,12 @@ def limitations(summary):
         sep = metrics.get("body", {}).get("measured", {}).get("separation_crush_m")
         vehicle = summary.get("test", {}).get("vehicle") or {}
         simulated = next(t["simulated"] for t in missed if t["target"].startswith("residual"))
-        said = ("The residual-crush target holds the model's permanent set (the body's displacement where it "
-                f"reaches its rebound speed, {simulated:.3f} m) to the average of the six-point damage profile "
-                "across the front (DPD1-6), which is smallest at the corners; the lumped model has one axis.")
+        said = ("The residual-crush target holds the model's permanent set (`permanent_set`: the body's last chain "
+                f"to release, its clearances plus its members' set, {simulated:.3f} m) to the average of the "
+                "six-point damage profile across the front (DPD1-6), which is smallest at the corners; the lumped "
+                "model has one axis. It is a target, not a term of J: a crush member unloads at its loading slope, "
+                "so it springs back F/k <= pL (p <= 0.20), far less than a real front end whose bent sheet "
+                "steel springs back too; a term would only trade the rebound for it.")
         extra = []
         if vehicle.get("length_change_m"):
             extra.append(f"the car's overall length at the centreline shrank by {vehicle['length_change_m']:.3f} m "

@@ -72,13 +72,14 @@ def test_the_design_re_simulated_gives_the_scores_and_metrics_it_reports(camry, 
         assert seen.to_dict() == fitted.comparison.metrics[mass]["measured"].to_dict()
     # J by hand from its terms: the whole-crash objective's weights, over the terms the test measures
     errors, w = fitted.comparison.errors, fit.OBJECTIVES["whole"]
-    assert set(errors) == set(w)  # the Camry measures every term: body, engine, ΔV, crush, rebound, residual
+    # the Camry measures every term (body, engine, crush, rebound) and the residual crush, a target outside J
+    assert set(errors) == set(w) | {"residual_crush"} and fitted.comparison.terms.loc["residual_crush", "weight"] == 0
     assert fitted.objective == pytest.approx(sum(w[k] * errors[k] for k in w) / sum(w.values()), rel=1e-12)
     terms = fitted.comparison.terms
     body = fitted.comparison.metrics["body"]
     assert terms.loc["dynamic_crush", "simulated"] == body["simulated"].dynamic_crush_m
     assert terms.loc["rebound", "simulated"] == body["simulated"].rebound_mps
-    assert terms.loc["residual_crush", "simulated"] == body["simulated"].separation_crush_m
+    assert terms.loc["residual_crush", "simulated"] == fit.permanent_set(fitted.comparison.result)[0]
     assert terms.loc["residual_crush", "measured"] == pytest.approx(np.mean([0.380, 0.466, 0.511, 0.518, 0.489, 0.370]))
     assert errors["dynamic_crush"] == pytest.approx(abs(body["simulated"].dynamic_crush_m - body["measured"].dynamic_crush_m)
                                                     / body["measured"].dynamic_crush_m, rel=1e-12)
@@ -172,7 +173,8 @@ def test_lms_fit_json_prints_parameters_scores_and_metrics(tmp_path, capsys):
     assert all(isinstance(b["active"], bool) for b in summary["bounds"])
     assert {t["target"] for t in summary["targets"]} == {"body ISO/TS 18571 >= 0.80", "dynamic crush within 5 %",
                                                          "rebound within 0.5 m/s", "residual crush within 15 %"}
-    assert set(summary["terms"]) == set(fit.OBJECTIVES["whole"])
+    assert set(summary["terms"]) == set(fit.OBJECTIVES["whole"]) | {"residual_crush"}  # a target, weight 0
+    assert summary["terms"]["residual_crush"]["weight"] == 0
     for values in summary["parameters"]["members"].values():
         assert {"lambda", "crush_length_m", "steady_force_N", "max_crush_ratio"} <= set(values)
     assert isinstance(summary["parameters"]["gamma"], float)
@@ -219,7 +221,7 @@ def test_the_cli_the_pipeline_and_the_notebook_state_the_fits_defaults():
     text = " ".join(cli.FIT_OBJECTIVE.split())
     w = fit.OBJECTIVES["whole"]
     assert (f"J = ({w['body']:.1f} e_body + {w['engine']:g} e_engine + {w['dynamic_crush']:.1f} e_crush + "
-            f"{w['rebound']:.1f} e_rebound + {w['residual_crush']:g} e_residual)") in text
+            f"{w['rebound']:.1f} e_rebound)") in text and set(w) == {"body", "engine", "dynamic_crush", "rebound"}
     assert "J = 0.8 e_body + 0.2 e_engine" in text and fit.OBJECTIVES["pulses"] == {"body": 0.8, "engine": 0.2}
     assert f"{fit.CONSTRAINT_FLOOR:g} + {fit.PENALTY:g} * sum(violations)" in text
     from lms import bounds
