@@ -5,7 +5,7 @@ folder (no __pycache__) and run from there, so the kernels compile as on a new m
 `import lms`, the first `lms run --mode normal` (compile included), the second (cache loaded), and
 the first batch call (its kernel compiles only when a batch is asked for).
 
-Usage: python benchmarks/cold_start.py [--repeats R]
+Usage: python benchmarks/cold_start.py [--repeats R] [--json FILE]
 """
 import argparse
 import os
@@ -18,6 +18,8 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import record  # noqa: E402
 
 
 def timed(command, env, cwd):
@@ -32,6 +34,7 @@ def timed(command, env, cwd):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3, help="fresh environments to time")
+    record.add_argument(parser)
     args = parser.parse_args()
     imports, firsts, seconds, batches = [], [], [], []
     for _ in range(args.repeats):
@@ -57,6 +60,11 @@ def main():
           f"each of {args.repeats}: {', '.join(f'{t:.2f}' for t in firsts)} s)")
     print(f"second lms run, cache loaded:          {statistics.median(seconds):6.2f} s")
     print(f"first batch (its kernel compiles):     {statistics.median(batches):6.2f} s")
+    record.write(args.json, "cold_start", {
+        "repeats": args.repeats, "python_startup_s": python, "import_lms_s": statistics.median(imports),
+        "import_lms_target_s": 0.5, "first_run_s": statistics.median(firsts), "first_run_each_s": firsts,
+        "first_run_target_s": 10.0, "second_run_s": statistics.median(seconds),
+        "first_batch_s": statistics.median(batches)})
 
 
 if __name__ == "__main__":

@@ -6,11 +6,12 @@ the paper's normal design, summary only, in interleaved rounds (alternating who 
 outputs must be equal bit for bit; it prints the medians in ns a step and A / B (above 1 when B, the
 package's, is faster). The README's single-run comparisons come from this script.
 
-Usage: python benchmarks/kernel_ab.py --source-a FILE [--unloading elastic] [--rounds 30]
+Usage: python benchmarks/kernel_ab.py --source-a FILE [--unloading elastic] [--rounds 30] [--json FILE]
 """
 import argparse
 import importlib.util
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -21,6 +22,8 @@ from lms import layout
 from lms.simulate import member_table
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import record  # noqa: E402
 
 
 def build(name, path):
@@ -37,6 +40,7 @@ def main():
     parser.add_argument("--source-a", type=Path, required=True, help="the kernel.py build A is made from")
     parser.add_argument("--unloading", choices=lms.UNLOADING, default="elastic")
     parser.add_argument("--rounds", type=int, default=30)
+    record.add_argument(parser)
     args = parser.parse_args()
     options = lms.Options(unloading=args.unloading)
     design = lms.load_dataset().design("normal")
@@ -67,6 +71,10 @@ def main():
     print(f"{options.n_steps} steps ({options.unloading}), medians of {args.rounds} interleaved rounds: "
           f"A (from {args.source_a}) {ta:.1f} ns a step, B (lms/kernel.py) {tb:.1f} ns; A / B = {ta / tb:.2f} "
           "(outputs equal bit for bit)")
+    record.write(args.json, "kernel_ab", {
+        "source_a": str(args.source_a), "unloading": options.unloading, "steps": options.n_steps,
+        "rounds": args.rounds, "a_ns_per_step": ta, "b_ns_per_step": tb, "a_over_b": ta / tb,
+        "outputs_equal_bit_for_bit": True})
 
 
 if __name__ == "__main__":

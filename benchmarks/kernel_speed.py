@@ -15,7 +15,7 @@ Then: the memory of a 10,000-design batch, and how the cost grows with the steps
 with the designs (a batch).
 
 Usage: python benchmarks/kernel_speed.py [--rounds R] [--designs N] [--unloading U] [--bottoming B]
-       [--two-way T] [--no-growth]
+       [--two-way T] [--no-growth] [--json FILE]
 """
 import argparse
 import dataclasses
@@ -30,6 +30,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import lms  # noqa: E402
 from baseline import simulate_baseline  # noqa: E402
+import record  # noqa: E402
 from lms import kernel  # noqa: E402
 
 TARGETS = {"single": 500, "history": 250, "batch": 3000}
@@ -73,6 +74,7 @@ def main():
     parser.add_argument("--bottoming", choices=lms.BOTTOMING, default=lms.Options().bottoming)
     parser.add_argument("--two-way", choices=lms.TWO_WAY, default=lms.Options().two_way)
     parser.add_argument("--no-growth", action="store_true", help="skip the memory and growth measurements")
+    record.add_argument(parser)
     args = parser.parse_args()
 
     options = lms.Options(unloading=args.unloading, bottoming=args.bottoming, two_way=args.two_way)
@@ -82,6 +84,9 @@ def main():
           f"numba threads {kernel.numba_threads()}")
     first = clock(lambda: (lms.simulate(design, options), lms.simulate_batch([design], options)))
     print(f"first calls (compile, or load from numba's disk cache): {first:.2f} s")
+    found = {"unloading": options.unloading, "bottoming": options.bottoming, "two_way": options.two_way,
+             "steps": options.n_steps, "rounds": args.rounds, "batch_designs": args.designs,
+             "first_calls_s": first}
     designs = random_designs(design, args.designs)
 
     times = {"baseline": [], "single": [], "history": [], "batch": []}
@@ -112,12 +117,17 @@ def main():
           f"({median['baseline'] / calls * 1e6:.0f} us a call, solver included), peak {peak:.3f} g (kernel {kern:.3f} g)")
     rows = [("single", "lms.simulate, summary only"), ("history", "lms.simulate, history frame read"),
             ("batch", f"lms.simulate_batch of {len(designs)}, per design")]
+    found |= {"baseline_ms": median["baseline"] * 1e3, "baseline_rhs_calls": calls, "baseline_peak_g": peak,
+              "kernel_peak_g": kern}
     for key, text in rows:
         ratio = statistics.median(b / c for b, c in zip(times["baseline"], times[key]))
         print(f"{text:<44} {median[key] * 1e3:10.3f} ms   {ratio:8.0f}x   (target {TARGETS[key]}x: "
               f"{'met' if ratio >= TARGETS[key] else 'NOT met'})")
+        found |= {f"{key}_ms": median[key] * 1e3, f"{key}_ratio": ratio, f"{key}_target_ratio": TARGETS[key],
+                  f"{key}_target_met": ratio >= TARGETS[key]}
 
     if args.no_growth:
+        record.write(args.json, "kernel_speed", found)
         return
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     big = random_designs(design, 10_000, seed=1)
@@ -125,15 +135,20 @@ def main():
     after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     print(f"memory of a 10,000-design batch: peak resident set grew {(after - before) / 1024:.0f} MB "
           f"(its summary frame {frame.memory_usage(deep=True).sum() / 2**20:.1f} MB)")
+    found |= {"batch_10000_rss_growth_MB": (after - before) / 1024,
+              "batch_10000_summary_MB": frame.memory_usage(deep=True).sum() / 2**20}
     print("cost against steps (one run, summary only):")
     for t_end in (0.05, 0.1, 0.15, 0.3):
         o = dataclasses.replace(options, t_end_s=t_end)
         typical = statistics.median(clock(lambda: lms.simulate(design, o)) for _ in range(10))
         print(f"  {o.n_steps:6d} steps: {typical * 1e3:7.3f} ms = {typical / o.n_steps * 1e9:5.0f} ns a step")
+        found[f"single_{o.n_steps}_steps_ms"] = typical * 1e3
     print("cost against designs (a batch, set-up included):")
     for n in (500, 1000, 2000, 4000):
         elapsed = clock(lambda: lms.simulate_batch(big[:n], options))
         print(f"  {n:5d} designs: {elapsed:6.2f} s = {elapsed / n * 1e6:5.0f} us a design")
+        found[f"batch_{n}_designs_us_per_design"] = elapsed / n * 1e6
+    record.write(args.json, "kernel_speed", found)
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ medians and their ratio. The README's block-size comparisons (16, 24, 32, 64 lan
 8-wide-vector figures come from this script.
 
 Usage: python benchmarks/lanes_ab.py [--lanes-a 16] [--lanes-b 32] [--width-b 0] [--source-a FILE]
-       [--designs 512] [--rounds 10] [--unloading elastic] [--bottoming B] [--two-way T]
+       [--designs 512] [--rounds 10] [--unloading elastic] [--bottoming B] [--two-way T] [--json FILE]
 """
 import argparse
 import dataclasses
@@ -26,6 +26,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import lms  # noqa: E402
+import record  # noqa: E402
 from kernel_speed import random_designs  # noqa: E402
 from lms import layout  # noqa: E402
 from lms.simulate import largest_step  # noqa: E402
@@ -61,6 +62,7 @@ def main():
     parser.add_argument("--unloading", choices=lms.UNLOADING, default="elastic")
     parser.add_argument("--bottoming", choices=lms.BOTTOMING, default=lms.Options().bottoming)
     parser.add_argument("--two-way", choices=lms.TWO_WAY, default=lms.Options().two_way)
+    record.add_argument(parser)
     args = parser.parse_args()
     options = lms.Options(unloading=args.unloading, bottoming=args.bottoming, two_way=args.two_way)
     design = lms.load_dataset().design("normal")
@@ -107,6 +109,13 @@ def main():
           f"{options.two_way}), medians of {args.rounds} interleaved rounds, wall time "
           f"on {lms.kernel.numba_threads()} threads: A ({a.LANES} lanes{source}) {ta:.1f} ns a design-step, "
           f"B ({b.LANES} lanes{width}) {tb:.1f} ns; A / B = {ta / tb:.2f} (outputs equal bit for bit)")
+    record.write(args.json, "lanes_ab", {
+        "source_a": str(args.source_a.relative_to(ROOT) if args.source_a.is_relative_to(ROOT) else args.source_a),
+        "lanes_a": a.LANES, "lanes_b": b.LANES, "width_b": args.width_b, "designs": args.designs,
+        "steps": options.n_steps, "rounds": args.rounds, "unloading": options.unloading,
+        "bottoming": options.bottoming, "two_way": options.two_way, "threads": lms.kernel.numba_threads(),
+        "a_ns_per_design_step": ta, "b_ns_per_design_step": tb, "a_over_b": ta / tb,
+        "outputs_equal_bit_for_bit": True})
 
 
 if __name__ == "__main__":

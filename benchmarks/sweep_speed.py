@@ -16,7 +16,7 @@ The numba kernels are loaded (or compiled) before anything is timed, in this pro
 worker. The machine is shared: run it when nothing else runs, and read the ratio, not the times.
 
 Usage: python benchmarks/sweep_speed.py [--n 1000000] [--space FILE] [--t-end S] [--chunk N]
-                                        [--workers W] [--no-dask] [--no-check] [--keep DIR]
+                                        [--workers W] [--no-dask] [--no-check] [--keep DIR] [--json FILE]
 """
 import argparse
 import os
@@ -35,6 +35,9 @@ sys.path.insert(0, str(ROOT))
 import lms  # noqa: E402
 from lms import kernel, sweep  # noqa: E402
 from lms.simulate import _arrays  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import record  # noqa: E402
 
 
 def _warm(space_path, t_end):
@@ -75,6 +78,7 @@ def main():
     parser.add_argument("--no-dask", action="store_true", help="local run only")
     parser.add_argument("--no-check", action="store_true", help="skip the bit-for-bit comparison")
     parser.add_argument("--keep", metavar="DIR", help="keep the Parquet folders in DIR (default: a temporary folder)")
+    record.add_argument(parser)
     args = parser.parse_args()
 
     space = sweep.load_space(args.space).with_options(t_end_s=args.t_end)
@@ -99,7 +103,13 @@ def main():
     print(f"local: {args.n:,} designs in {local.elapsed_s:.1f} s = {local.designs_per_s:,.0f} designs/s "
           f"({1e3 / local.designs_per_s:.3f} ms per design; {local.manifest['n_chunks']} chunks of "
           f"{local.manifest['chunk']})", flush=True)
+    found = {"space": Path(args.space).name, "designs": args.n, "t_end_s": space.options.t_end_s,
+             "setup_samples": len(values), "setup_vectorised_ms": vectorised * 1e3,
+             "setup_one_design_each_ms": per_design * 1e3, "setup_ratio": per_design / vectorised,
+             "local_s": local.elapsed_s, "local_designs_per_s": local.designs_per_s,
+             "chunks": local.manifest["n_chunks"], "chunk": local.manifest["chunk"]}
     if args.no_dask:
+        record.write(args.json, "sweep_speed", found)
         return 0
 
     from distributed import Client, LocalCluster
@@ -116,6 +126,8 @@ def main():
     print(f"dask:  {args.n:,} designs in {remote.elapsed_s:.1f} s = {remote.designs_per_s:,.0f} designs/s", flush=True)
     print(f"dask / local = {ratio:.3f}: overhead {100 * (ratio - 1):+.1f} % (target <= 10 %: "
           f"{'met' if ratio <= 1.10 else 'NOT met'})", flush=True)
+    found |= {"dask_workers": args.workers, "dask_s": remote.elapsed_s, "dask_designs_per_s": remote.designs_per_s,
+              "dask_over_local": ratio, "dask_overhead_target": 1.10, "dask_target_met": ratio <= 1.10}
     if not args.no_check:
         same = True
         for k in range(local.manifest["n_chunks"]):
@@ -124,8 +136,11 @@ def main():
             b = pd.read_parquet(folder / "dask.parquet" / name)
             same &= a.equals(b) and a.shape == b.shape
         print(f"local and dask rows identical bit for bit: {same}", flush=True)
+        found["identical_bit_for_bit"] = bool(same)
         if not same:
+            record.write(args.json, "sweep_speed", found)
             return 1
+    record.write(args.json, "sweep_speed", found)
     if not args.keep:
         shutil.rmtree(folder, ignore_errors=True)
     return 0

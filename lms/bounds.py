@@ -192,9 +192,11 @@ class Resolved:
     clearances: dict = dataclasses.field(default_factory=dict)
 
     def length_floor(self, design, member):
+        """The shortest crush length [m] `member` may take: its lower bound if fitted, else the design's."""
         return self.lengths[member][0] if member in self.lengths else design.member(member).crush_length_m
 
     def clearance_floor(self, design, member):
+        """The smallest clearance [m] `member` may take: its lower bound if fitted, else the design's."""
         return self.clearances[member][0] if member in self.clearances else design.member(member).clearance_m
 
     def fit_paths(self, design, lengths, clearances=None):

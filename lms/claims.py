@@ -129,6 +129,10 @@ def measure(claim, results):
 
 
 def holds(claim, value):
+    """Whether our `value` of a claim's quantity lies in its accepted interval (a missing bound is open).
+
+    A value that is None or NaN does not hold.
+    """
     if value is None or math.isnan(value):
         return False
     return (claim.low is None or value >= claim.low) and (claim.high is None or value <= claim.high)

@@ -38,26 +38,32 @@ def _finite(value):
 
 
 def positive(value):
+    """None if `value` is a finite number > 0, else what was expected (a field rule)."""
     return None if _finite(value) and value > 0 else "a finite number > 0"
 
 
 def non_negative(value):
+    """None if `value` is a finite number >= 0, else what was expected (a field rule)."""
     return None if _finite(value) and value >= 0 else "a finite number >= 0"
 
 
 def unit_interval_open_left(value):
+    """None if `value` is a number in (0, 1], else what was expected (a field rule)."""
     return None if _finite(value) and 0 < value <= 1 else "a number in (0, 1]"
 
 
 def unit_interval(value):
+    """None if `value` is a number in [0, 1], else what was expected (a field rule)."""
     return None if _finite(value) and 0 <= value <= 1 else "a number in [0, 1]"
 
 
 def boolean(value):
+    """None if `value` is a bool, else what was expected (a field rule)."""
     return None if isinstance(value, bool) else "true or false"
 
 
 def identifier(value):
+    """None if `value` is a non-empty id of letters, digits and underscores, else what was expected."""
     ok = isinstance(value, str) and value != "" and value.replace("_", "").isalnum()
     return None if ok else "a non-empty id of letters, digits and underscores"
 
@@ -219,10 +225,12 @@ class Design:
     # -- look-ups -----------------------------------------------------------
     @property
     def mass_ids(self):
+        """The masses' ids, in the dataset's order (the body first)."""
         return tuple(m.id for m in self.masses)
 
     @property
     def member_ids(self):
+        """The members' ids, in the dataset's order."""
         return tuple(m.id for m in self.members)
 
     def mass(self, mass_id):

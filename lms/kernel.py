@@ -514,8 +514,8 @@ def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_w
                scalars, M, v_min, v_end):
     """Integrate one design from t = 0 to n_steps * dt, recording every record_every-th step.
 
-    P : (n_members, N_PARAMS) member table (`derive`d); inv_mass : 1 / mass of each moving mass.
-    The *_rec arrays take n_steps // record_every + 1 rows, or none (empty arrays: no history is
+    P : (n_members, N_PARAMS) member table (made by `derive`); inv_mass : 1 / mass of each moving mass.
+    The ``*_rec`` arrays take n_steps // record_every + 1 rows, or none (empty arrays: no history is
     kept, as in a batch). The summary arrays are filled:
     scalars[PEAK_G, PEAK_T, STOP_T, KE_END, CLOSURE_MAX, DIVERGED_T], the member summary
     M[j, MAX_D...WORK_MIN] and, per mass, v_min, v_end [m/s]. The peak, the stop, the largest

@@ -244,12 +244,21 @@ class CrashResult:
     # -- labelled frames, built on first access ----------------------------------------------------
     @cached_property
     def history(self):
+        """The time history as a DataFrame, one row per recorded step (built on first access).
+
+        Columns carry their units: ``t_s``; ``x_<mass>_m``, ``v_<mass>_mps``, ``a_<mass>_mps2``;
+        ``deformation_<member>_m``, ``force_<member>_N``, ``work_<member>_J``,
+        ``work_beyond_length_<member>_J``, ``zone_<member>``; ``kinetic_energy_J``,
+        ``contact_loss_J``, ``total_energy_J``, ``closure_error``, ``barrier_force_N``.
+        """
         r = self.run
         return history_frame(self.design, r.t, r.x, r.v, r.a, r.d, r.f, r.w, r.wb, r.z, r.barrier, self.e0_j,
                              self.contact_loss_j)
 
     @cached_property
     def members(self):
+        """One row per member: λ beside the share of E0 it absorbed, beyond its length too, its
+        largest deformation [m] and crush ratio, when it was consumed [ms] (built on first access)."""
         import pandas as pd
 
         M = self.run.members
@@ -272,6 +281,7 @@ class CrashResult:
 
     @cached_property
     def masses(self):
+        """One row per mass: its mass [kg], rebound speed and final speed [m/s] (built on first access)."""
         import pandas as pd
 
         free, _, _ = self.design.topology()

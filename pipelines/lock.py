@@ -1,7 +1,7 @@
 """Write requirements-lock.txt: the exact versions of every distribution the project needs.
 
 The lock holds what is installed here — the versions the tests pass with — for the project's
-dependencies and its ``test`` and ``explorer`` extras, followed transitively through the
+dependencies and its ``test``, ``explorer`` and ``docs`` extras, followed transitively through the
 installed metadata (`lms.provenance.dependency_versions`), for this machine's kind (Linux,
 CPython 3.11): requirements whose markers are false here are left out. pyproject.toml keeps
 lower bounds; the lock pins. Install from it with the README's commands:
@@ -23,7 +23,7 @@ sys.path.insert(0, str(ROOT))  # the provenance module of this tree, installed o
 from lms.provenance import dependency_versions, project_requirements  # noqa: E402
 
 LOCK = ROOT / "requirements-lock.txt"
-EXTRAS = ("test", "explorer")
+EXTRAS = ("test", "explorer", "docs")
 
 
 def lock_text():

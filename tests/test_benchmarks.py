@@ -1,5 +1,7 @@
 """The benchmark scripts run end to end on a small problem (their numbers are not asserted:
-tests never assert on wall time; this keeps the scripts from rotting)."""
+tests never assert on wall time; this keeps the scripts from rotting), and write their --json
+record (what the documentation's performance page is generated from)."""
+import json
 import os
 import re
 import subprocess
@@ -20,9 +22,20 @@ def _run(*argv):
     return done.stdout
 
 
-def test_kernel_speed_prints_its_ratios_against_the_baseline():
+def _record(path, benchmark, *keys):
+    """The --json record at `path`: labelled by machine, CPU and commit, holding `keys`."""
+    record = json.loads(path.read_text(encoding="utf-8"))
+    assert record["benchmark"] == benchmark and record["argv"][0].endswith(f"{benchmark}.py")
+    assert record["machine"]["cpu"] and record["machine"]["cores"] >= 1 and record["created_utc"]
+    assert "commit" in record["git"] and "dirty" in record["git"]
+    for key in keys:
+        assert key in record["results"], key
+    return record["results"]
+
+
+def test_kernel_speed_prints_its_ratios_against_the_baseline(tmp_path):
     out = _run("benchmarks/kernel_speed.py", "--unloading", "elastic", "--rounds", "1", "--designs", "8",
-               "--no-growth")
+               "--no-growth", "--json", str(tmp_path / "k.json"))
     # the baseline is the same model on another integrator: its peak agrees with the kernel's to the
     # tolerance test_baseline holds it to, not to printed digits (the solver's path varies with the CPU)
     found = re.search(r"(\d+) RHS calls .*peak ([\d.]+) g \(kernel ([\d.]+) g\)", out)
@@ -32,17 +45,25 @@ def test_kernel_speed_prints_its_ratios_against_the_baseline():
     assert abs(baseline_peak - kernel_peak) <= 1e-3 * kernel_peak
     for line in ("lms.simulate, summary only", "lms.simulate, history frame read", "lms.simulate_batch of 8"):
         assert line in out and "(target" in out.split(line)[1].splitlines()[0]
+    found = _record(tmp_path / "k.json", "kernel_speed", "single_ratio", "history_ratio", "batch_ratio", "baseline_ms")
+    assert found["kernel_peak_g"] == pytest.approx(kernel_peak, abs=1e-3) and found["batch_designs"] == 8
 
 
 def test_sweep_speed_compares_local_and_dask_bit_for_bit(tmp_path):
-    out = _run("benchmarks/sweep_speed.py", "--n", "64", "--t-end", "0.02", "--keep", str(tmp_path))
+    out = _run("benchmarks/sweep_speed.py", "--n", "64", "--t-end", "0.02", "--keep", str(tmp_path),
+               "--json", str(tmp_path / "s.json"))
     assert "local: 64 designs" in out and "dask:  64 designs" in out
     assert "local and dask rows identical bit for bit: True" in out
+    found = _record(tmp_path / "s.json", "sweep_speed", "local_designs_per_s", "dask_over_local")
+    assert found["designs"] == 64 and found["identical_bit_for_bit"] is True
 
 
 def test_lanes_ab_compares_two_builds_bit_for_bit(tmp_path):
-    out = _run("benchmarks/lanes_ab.py", "--lanes-a", "16", "--lanes-b", "32", "--designs", "40", "--rounds", "1")
+    out = _run("benchmarks/lanes_ab.py", "--lanes-a", "16", "--lanes-b", "32", "--designs", "40", "--rounds", "1",
+               "--json", str(tmp_path / "l.json"))
     assert "A (16 lanes)" in out and "B (32 lanes)" in out and "(outputs equal bit for bit)" in out
+    found = _record(tmp_path / "l.json", "lanes_ab", "a_ns_per_design_step", "b_ns_per_design_step", "a_over_b")
+    assert (found["lanes_a"], found["lanes_b"], found["designs"]) == (16, 32, 40)
     # build A from another version of the file: here one that asks LLVM for no wide vectors
     other = tmp_path / "lanes_narrow.py"
     source = (ROOT / "lms" / "lanes.py").read_text()
@@ -60,5 +81,20 @@ def test_kernel_ab_compares_two_single_run_kernels_bit_for_bit(tmp_path):
     signed = source.replace("np.empty(n_members, np.uint64)", "np.empty(n_members, np.int64)")
     assert signed != source  # the other version differs
     other.write_text(signed)
-    out = _run("benchmarks/kernel_ab.py", "--source-a", str(other), "--rounds", "2")
+    out = _run("benchmarks/kernel_ab.py", "--source-a", str(other), "--rounds", "2", "--json", str(tmp_path / "a.json"))
     assert f"A (from {other})" in out and "B (lms/kernel.py)" in out and "(outputs equal bit for bit)" in out
+    found = _record(tmp_path / "a.json", "kernel_ab", "a_ns_per_step", "b_ns_per_step", "a_over_b")
+    assert found["source_a"] == str(other) and found["rounds"] == 2
+
+
+def test_cold_start_and_explorer_latency_take_json(tmp_path):
+    # their full runs are long (fresh compiles; a browser): --help shows the option, the writer is shared
+    for script in ("cold_start", "explorer_latency"):
+        assert "--json FILE" in _run(f"benchmarks/{script}.py", "--help")
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import record
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
+    record.write(tmp_path / "r.json", "cold_start", {"first_run_s": 1.5}, argv=["benchmarks/cold_start.py"])
+    assert _record(tmp_path / "r.json", "cold_start", "first_run_s") == {"first_run_s": 1.5}

@@ -1,0 +1,674 @@
+"""Every number and table the documentation and the README quote, read from the pipeline's outputs.
+
+Nothing here computes a result: it reads ``results/`` (the pipeline's build: summaries, tables,
+executed notebooks, manifest), ``data/fits/*/fit.json`` (the reference fits) and
+``benchmarks/runs/*.json`` (the benchmark scripts' ``--json`` records) and formats them.
+``docs/conf.py`` calls `write_all` and `substitutions` at build time; the README's quoted numbers
+sit between ``<!-- generated: NAME -->`` and ``<!-- /generated -->`` markers and are rewritten or
+checked from the same functions:
+
+    python3 docs/generate.py --readme          # rewrite the README's generated blocks
+    python3 docs/generate.py --readme --check  # exit 1, naming the block, when they disagree
+
+The results folder is ``results/`` beside this checkout's ``pipelines/``, or ``$LMS_RESULTS``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import re
+import shutil
+import sys
+from pathlib import Path
+
+DOCS = Path(__file__).resolve().parent
+ROOT = DOCS.parent
+README = ROOT / "README.md"
+FITS = ROOT / "data" / "fits"
+BENCHMARK_RUNS = ROOT / "benchmarks" / "runs"
+GENERATED = DOCS / "_generated"  # build products (git-ignored), included by the pages
+GALLERY = DOCS / "gallery"
+# the pipeline's notebook runs, in the gallery's order, with the card text of each
+NOTEBOOKS = {
+    "study-normal": "One structural mode, normal side rail: Figs. 3-7, force paths, Table 1",
+    "study-reversed": "The same study in reversed mode",
+    "comparison": "Normal against reversed, overlaid; every claim of the paper beside our value",
+    "variants": "The 30 readings of the paper's ambiguities, ranked; the zone-4 finding; dt and γ",
+    "sweep": "A design study: sweep into Parquet, Sobol' and Morris, the Pareto front",
+    "crash-test": "Two NHTSA tests fitted; topologies compared; predictions at other speeds",
+}
+# what the reference fits are called in the tables (the cars' names; the numbers come from fit.json)
+FIT_LABELS = {"nhtsa-10146": "10146 Camry", "nhtsa-2320": "2320 Neon"}
+REQUIRED = ("manifest.json", "report.md", "summaries/study-normal.json", "summaries/study-reversed.json",
+            "tables/claims.csv", "tables/variants-variants.csv", "tables/sensitivity-lambdas.csv",
+            *(f"notebooks/{name}.ipynb" for name in NOTEBOOKS))
+
+
+class MissingResults(RuntimeError):
+    """The pipeline's outputs the documentation needs are not there."""
+
+
+def results_folder():
+    """The pipeline's results folder: ``$LMS_RESULTS`` or ``results/`` of this checkout."""
+    return Path(os.environ.get("LMS_RESULTS") or ROOT / "results")
+
+
+def require_results(results=None):
+    """The results folder, checked to hold what the pages read; `MissingResults` naming what lacks."""
+    results = results_folder() if results is None else Path(results)
+    missing = [name for name in REQUIRED if not (results / name).exists()]
+    if missing:
+        raise MissingResults(f"the documentation renders the pipeline's outputs, and {results} lacks "
+                             f"{', '.join(missing)}: run `python3 pipelines/reproduce.py` first")
+    return results
+
+
+# -- reading ------------------------------------------------------------------------------------
+
+def _json(path):
+    return json.loads(Path(path).read_text(encoding="utf-8"))
+
+
+def summary(mode, results=None):
+    """``results/summaries/study-<mode>.json`` (= ``lms run --mode <mode> --json``)."""
+    return _json(require_results(results) / "summaries" / f"study-{mode}.json")
+
+
+def claims(results=None):
+    """The claims table of the build (``results/tables/claims.csv``), indexed by claim id."""
+    import pandas as pd
+
+    table = pd.read_csv(require_results(results) / "tables" / "claims.csv", index_col=0)
+    table["holds"] = table["holds"].astype(str).str.lower().map({"true": True, "false": False})
+    return table
+
+
+def variants(results=None):
+    """The variant study's ranking (``results/tables/variants-variants.csv``), best first."""
+    import pandas as pd
+
+    return pd.read_csv(require_results(results) / "tables" / "variants-variants.csv")
+
+
+def manifest(results=None):
+    return _json(require_results(results) / "manifest.json")
+
+
+def reference_fits():
+    """``{folder name: fit.json}`` of the reference fits in ``data/fits``."""
+    return {path.parent.name: _json(path) for path in sorted(FITS.glob("*/fit.json"))}
+
+
+def benchmark_records():
+    """Every ``benchmarks/runs/*.json`` record, newest first."""
+    records = [_json(path) | {"file": path.name} for path in sorted(BENCHMARK_RUNS.glob("*.json"))]
+    return sorted(records, key=lambda r: r.get("created_utc", ""), reverse=True)
+
+
+# -- formatting ---------------------------------------------------------------------------------
+
+def _pct(fraction, digits=1):
+    return f"{100 * fraction:.{digits}f} %"
+
+
+def _label(row):
+    return f"{row['unloading']}/{row['bottoming']}/{row['two_way']}"
+
+
+def _table(header, rows, align=None):
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join(align or ["---"] * len(header)) + "|"]
+    lines += ["| " + " | ".join(str(cell) for cell in row) + " |" for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+def _short_commit(git):
+    commit = (git or {}).get("commit")
+    if not commit:
+        return "unknown commit"
+    return commit[:7] + (" + uncommitted changes" if git.get("dirty") else "")
+
+
+def failing_claims(results=None):
+    """Ids of the claims that fail under the build's options, in the claims file's order."""
+    table = claims(results)
+    return list(table.index[~table["holds"]])
+
+
+def fit_row(name, fit):
+    """One row of the reference-fit table (the README's and the crash-test page's)."""
+    t, iso = fit["terms"], fit["iso18571"]
+    targets = {target["target"]: target for target in fit["targets"]}
+    body = f"{iso['body']['overall']:.3f}"
+    body_target = next((v for k, v in targets.items() if k.startswith("body ISO")), None)
+    if body_target is not None and body_target["met"]:
+        body = f"**{body}**"
+    engine = f"{iso['engine']['overall']:.3f}" if "engine" in iso else "–"
+    rebound = f"{t['rebound']['simulated']:.2f} / {t['rebound']['measured']:.2f}"
+    rebound_target = next((v for k, v in targets.items() if k.startswith("rebound within")), None)
+    if rebound_target is not None and not rebound_target["met"]:
+        tolerance = float(re.search(r"within ([\d.]+)", rebound_target["target"])[1])
+        rebound += f" (**missed** by {rebound_target['off_by'] - tolerance:.2f} past {tolerance:g})"
+    if "residual_crush" in t:
+        residual = f"{t['residual_crush']['simulated']:.3f} / {t['residual_crush']['measured']:.3f}"
+    else:
+        residual = "– (no EV5)"
+    crush = f"{t['dynamic_crush']['simulated']:.3f} / {t['dynamic_crush']['measured']:.3f}"
+    return [FIT_LABELS.get(name, name), fit["search"]["topology"], body, engine, crush, rebound, residual]
+
+
+FIT_HEADER = ["test", "topology", "body ISO", "engine ISO", "crush sim / meas [m]", "rebound sim / meas [m/s]",
+              "residual sim / meas [m]"]
+
+
+def fit_table():
+    """The reference fits side by side (``data/fits/*/fit.json``): ratings, crush, rebound."""
+    return _table(FIT_HEADER, [fit_row(name, fit) for name, fit in reference_fits().items()])
+
+
+# -- the README's generated blocks ----------------------------------------------------------------
+
+def readme_blocks(results=None):
+    """``{name: text}`` of every generated block of the README, from the results and the fits."""
+    normal, reversed_ = summary("normal", results), summary("reversed", results)
+    limit = normal["checks"]["peak_body_decel_max_g"]["limit"]
+
+    def under(s):
+        return s["peak_body_decel_g"] <= limit
+
+    both = ("both under" if under(normal) and under(reversed_) else "not both under")
+    figure = (f"![Body deceleration in both modes under the default options: normal peaks at "
+              f"{normal['peak_body_decel_g']:.1f} g ({normal['peak_time_ms']:.1f} ms), reversed at "
+              f"{reversed_['peak_body_decel_g']:.1f} g ({reversed_['peak_time_ms']:.1f} ms), {both} the "
+              f"{limit:g} g limit](docs/body-deceleration.png)")
+    table = claims(results)
+    quantitative = table[table["kind"] == "quantitative"]
+    failing = failing_claims(results)
+    claims_text = (f"Under the default options {int(table['holds'].sum())} of the paper's {len(table)} claims hold "
+                   f"({int(quantitative['holds'].sum())} of {len(quantitative)} quantitative). These do not: "
+                   + ", ".join(f"`{cid}`" for cid in failing) + ".")
+    return {"figure": figure, "claims": _wrap(claims_text), "fits": fit_table().rstrip("\n")}
+
+
+def _wrap(text, width=100):
+    words, lines, line = text.split(" "), [], ""
+    for word in words:
+        if line and len(line) + 1 + len(word) > width:
+            lines.append(line)
+            line = word
+        else:
+            line = f"{line} {word}" if line else word
+    return "\n".join(lines + [line])
+
+
+BLOCK = re.compile(r"<!-- generated: (?P<name>[\w-]+) -->\n(?P<body>.*?)\n?<!-- /generated -->", re.S)
+
+
+def readme_mismatches(text=None, results=None):
+    """``[(block name, in the README, from the results)]`` for every block that disagrees.
+
+    A block the README lacks, or has and the generator does not know, is a mismatch too.
+    """
+    text = README.read_text(encoding="utf-8") if text is None else text
+    expected = readme_blocks(results)
+    found = {m["name"]: m["body"] for m in BLOCK.finditer(text)}
+    out = [(name, found.get(name), body) for name, body in expected.items() if found.get(name) != body]
+    out += [(name, body, None) for name, body in found.items() if name not in expected]
+    return out
+
+
+def write_readme(results=None):
+    """Rewrite the README's generated blocks from the results; return the names that changed."""
+    text = README.read_text(encoding="utf-8")
+    expected = readme_blocks(results)
+    changed = []
+
+    def replace(match):
+        name = match["name"]
+        if name in expected and match["body"] != expected[name]:
+            changed.append(name)
+        return f"<!-- generated: {name} -->\n{expected.get(name, match['body'])}\n<!-- /generated -->"
+
+    README.write_text(BLOCK.sub(replace, text), encoding="utf-8")
+    return changed
+
+
+# -- the pages' substitutions and tables --------------------------------------------------------------
+
+def substitutions(results=None):
+    """The MyST substitutions the pages use (``{{ name }}``): each a number read from the results."""
+    results = require_results(results)
+    out = {}
+    for mode in ("normal", "reversed"):
+        s = summary(mode, results)
+        members = s["members"]
+        worst = max(members, key=lambda m: members[m]["max_crush_ratio"])
+        out |= {
+            f"peak_{mode}": f"{s['peak_body_decel_g']:.1f} g",
+            f"peak_time_{mode}": f"{s['peak_time_ms']:.1f} ms",
+            f"stop_{mode}": "never" if s["body_stop_ms"] is None else f"{s['body_stop_ms']:.1f} ms",
+            f"front_share_{mode}": _pct(s["front_share"]),
+            f"beyond_{mode}": _pct(s["beyond_length_energy_fraction"]),
+            f"ke_end_{mode}": _pct(s["kinetic_energy_fraction_end"]),
+            f"rebound_{mode}": f"{s['rebound_mps']['body']:.1f} m/s",
+            f"worst_member_{mode}": worst.replace("_", " "),
+            f"worst_ratio_{mode}": f"{members[worst]['max_crush_ratio']:.1f} L",
+            f"closure_{mode}": f"{s['energy_closure_error']:.1e}",
+            f"e0_{mode}": f"{s['e0_J'] / 1000:.0f} kJ",
+        }
+    table = claims(results)
+    quantitative = table[table["kind"] == "quantitative"]
+    out |= {"claims_held": str(int(table["holds"].sum())), "claims_total": str(len(table)),
+            "quantitative_held": str(int(quantitative["holds"].sum())),
+            "quantitative_total": str(len(quantitative))}
+    ranking = variants(results)
+    out |= {"readings": str(len(ranking)), "pick": f"`{_label(ranking.iloc[0])}`"}
+    m = manifest(results)
+    out |= {"build_commit": _short_commit(m.get("git")), "build_cpu": m["platform"].get("cpu") or "unknown CPU",
+            "build_date": m["created_utc"][:10],
+            "build_wall": f"{sum(m['wall_time_s'].values()):.0f} s"}
+    steps = prediction_steps(results)
+    table = predictions(results)
+    speeds = table.loc[table["kind"] == "prediction", "speed_kmh"]
+    out |= {"pred_peak_step": _pct(steps["peak_relative"]), "pred_crush_step": _pct(steps["crush_relative"]),
+            "pred_restitution_step": f"{steps['restitution']:.3f}",
+            "pred_restitution_rise": f"{steps['restitution_rise']:.3f}",
+            "pred_body_restitution_step": f"{steps['body_restitution']:.3f}",
+            "pred_smooth": "smooth" if steps["smooth"] else "not smooth",
+            "pred_speeds": f"{speeds.min():g}–{speeds.max():g} km/h"}
+    fits = reference_fits()
+    for name, fit in fits.items():
+        key = name.replace("nhtsa-", "fit")
+        body = fit["metrics"]["body"]["measured"]
+        out |= {f"{key}_body_iso": f"{fit['iso18571']['body']['overall']:.3f}",
+                f"{key}_peak": f"{body['peak_g']:.2f} g", f"{key}_peak_time": f"{1000 * body['peak_time_s']:.1f} ms",
+                f"{key}_rebound_sim": f"{fit['terms']['rebound']['simulated']:.2f} m/s",
+                f"{key}_rebound_meas": f"{fit['terms']['rebound']['measured']:.2f} m/s",
+                f"{key}_evaluations": f"{fit['search']['evaluations']:,}"}
+    return out
+
+
+def write_all(results=None):
+    """Write every generated page part under ``docs/_generated`` and the gallery's notebooks."""
+    results = require_results(results)
+    GENERATED.mkdir(exist_ok=True)
+    parts = {
+        "claims.md": claims_markdown(results),
+        "variants.md": variants_markdown(results, top=10),
+        "fits.md": fit_table(),
+        "pulse-10146.md": pulse_markdown(),
+        "sensitivity.md": sensitivity_markdown(results),
+        "predictions.md": predictions_markdown(results),
+        "pipeline-times.md": pipeline_times_markdown(results),
+        "benchmarks.md": benchmarks_markdown(),
+        "cli.md": cli_markdown(),
+        "results-files.md": results_files_markdown(results),
+        "gallery-cards.md": write_gallery(results),
+        "report.md": report_markdown(results),
+        "report-zone4.md": report_section(results, "Zone 4: what the paper's results require"),
+        "report-variants.md": report_section(results, "Interpretation variant study", tables=False),
+        "report-sensitivity.md": report_section(results, "Sensitivity of the paper's eight λ"),
+        "report-crash-test.md": report_section(results, "Crash test: the LMS fitted to NHTSA test 10146"),
+    }
+    for name, text in parts.items():
+        _write_if_changed(GENERATED / name, text)
+    figures = GENERATED / "figures"
+    figures.mkdir(exist_ok=True)
+    _write_if_changed(GENERATED / "study-normal.json", json.dumps(summary("normal", results), indent=2) + "\n")
+    laws_figure(figures / "laws.png")
+    for source, target in (("comparison/body_acceleration.png", "body_acceleration.png"),
+                           ("comparison/energy.png", "energy.png"),
+                           ("comparison/force_paths_normal.png", "force_paths_normal.png"),
+                           ("variants/variant_claims.png", "variant_claims.png"),
+                           ("crash-test/fit_overlay.png", "fit_overlay.png"),
+                           ("crash-test/predictions.png", "predictions.png"),
+                           ("sweep/pareto.png", "pareto.png"),
+                           ("report/lambda_sobol.png", "lambda_sobol.png")):
+        if (results / "figures" / source).is_file():
+            _copy_if_changed(results / "figures" / source, figures / target)
+    return GENERATED
+
+
+def laws_figure(path):
+    """Force against deformation of two members of the paper's car under each law (a figure, no number).
+
+    Left: the front frame under the three unloading laws (bottoming elastic); right: the radiator,
+    crushed far beyond its length, under the bottoming laws (rigid unloading), the solid stack's
+    steep line clipped at the top of the axes. Each run at the step its laws allow
+    (`lms.simulate.at_its_step`).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    import lms
+    from lms import palette
+    from lms.simulate import at_its_step
+
+    design = lms.load_dataset().design("normal")
+    fig = Figure(figsize=(10, 5.0), layout="constrained")
+    panels = fig.subplots(1, 2)
+    cases = ((panels[0], "front_frame", "unloading", lms.UNLOADING, {"bottoming": "elastic"}, ()),
+             (panels[1], "radiator", "bottoming", lms.BOTTOMING, {"unloading": "rigid"}, ("stack",)))
+    colors = [palette.OKABE_ITO[k] for k in ("blue", "vermillion", "green", "purple", "orange")]
+    for ax, member, option, values, fixed, clipped in cases:
+        length = next(m.crush_length_m for m in design.members if m.id == member)
+        top = bottom = right = 0.0
+        for k, value in enumerate(values):
+            options = at_its_step(design, lms.Options(**{option: value, **fixed}))
+            h = lms.simulate(design, options).history
+            d, f = h[f"deformation_{member}_m"], h[f"force_{member}_N"] / 1e3
+            if value not in clipped:
+                top, bottom = max(top, float(f.max())), min(bottom, float(f.min()))
+                right = max(right, float(d.max()))
+            label = f"{option}={value}" + (" (steeper: leaves the axes)" if value in clipped else "")
+            ax.plot(d, f, linestyle=palette.RUN_STYLES[k % 4], color=colors[k % len(colors)], linewidth=1.6,
+                    label=label)
+        ax.set_ylim(min(bottom, 0.0) - 0.08 * top, 1.15 * top)
+        ax.set_xlim(-0.05, 1.05 * right)
+        ax.axvline(length, color=palette.LIMIT_COLOR, linestyle=palette.LIMIT_STYLE, linewidth=1)
+        ax.annotate("L", (length, 1), xycoords=("data", "axes fraction"), xytext=(4, -14), textcoords="offset points")
+        ax.set_xlabel(f"deformation of the {member.replace('_', ' ')} δ [m]")
+        ax.set_ylabel("force [kN]")
+        ax.set_title(f"{member.replace('_', ' ')}: each {option} law", fontsize=10)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
+    fig.savefig(path, dpi=100)
+
+
+def _write_if_changed(path, text):
+    if not path.is_file() or path.read_text(encoding="utf-8") != text:
+        path.write_text(text, encoding="utf-8")
+
+
+def _copy_if_changed(source, target):
+    if not target.is_file() or target.read_bytes() != source.read_bytes():
+        shutil.copyfile(source, target)
+
+
+def claims_markdown(results):
+    table = claims(results)
+    rows = []
+    for cid, c in table.iterrows():
+        number = lambda v: "–" if (v is None or (isinstance(v, float) and math.isnan(v))) else f"{v:.4g}"  # noqa: E731
+        rows.append([f"`{cid}`", c["mode"], c["kind"], number(c["paper"]), number(c["ours"]),
+                     f"[{number(c['low'])}, {number(c['high'])}] {c['unit'] if isinstance(c['unit'], str) else ''}",
+                     "yes" if c["holds"] else "**no**"])
+    return _table(["claim", "mode", "kind", "paper", "ours", "accepted", "holds"], rows)
+
+
+def _share_pair(a, b):
+    """Two shares of E0 as percentages, 'a / b', without a minus sign on a rounded zero."""
+    return " / ".join(f"{abs(v) * 100:.1f}" if round(v * 100, 1) == 0 else f"{v * 100:.1f}" for v in (a, b))
+
+
+def variants_markdown(results, top=None):
+    table = variants(results)
+    if top is not None:
+        table = table.head(top)
+    rows = []
+    for _, r in table.iterrows():
+        rows.append([f"`{_label(r)}`", int(r["held"]), int(r["quantitative"]), f"{r['distance']:.2f}",
+                     f"{r['mean_rank']:.2f}",
+                     f"{r['normal_peak_body_decel_g']:.1f} / {r['reversed_peak_body_decel_g']:.1f}",
+                     _share_pair(r["normal_kinetic_energy_fraction_end"], r["reversed_kinetic_energy_fraction_end"]),
+                     _share_pair(r["normal_beyond_length_energy_fraction"], r["reversed_beyond_length_energy_fraction"])])
+    return _table(["reading", "claims held", "quantitative", "distance", "mean rank", "peak [g] normal / reversed",
+                   "KE end [% E0]", "beyond L [% E0]"], rows)
+
+
+def pulse_markdown():
+    fit = reference_fits().get("nhtsa-10146")
+    if fit is None:
+        return "The reference fit of test 10146 is not in data/fits.\n"
+    b = fit["metrics"]["body"]["measured"]
+    row = [f"{b['peak_g']:.2f} g at {1000 * b['peak_time_s']:.1f} ms", f"{b['delta_v_mps']:.2f} m/s",
+           f"{1000 * b['time_to_zero_velocity_s']:.2f} ms", f"{b['dynamic_crush_m']:.3f} m",
+           f"{b['rebound_mps']:.2f} m/s ({b['restitution']:.3f})"]
+    header = ["peak", "ΔV", "zero velocity", "dynamic crush", "rebound (e)"]
+    if "olc_g" in b:
+        row.append(f"{b['olc_g']:.2f} g")
+        header.append("OLC")
+    if "esw_g" in b:
+        row.append(f"{b['esw_g']:.2f} g")
+        header.append("ESW")
+    return _table(header, [row])
+
+
+def predictions(results):
+    """The pipeline's predictions of the car fitted to test 10146 (``tables/crash-test-predictions.csv``)."""
+    import pandas as pd
+
+    return pd.read_csv(results / "tables" / "crash-test-predictions.csv")
+
+
+def prediction_steps(results):
+    """`lms.fit.prediction_steps` of the pipeline's predictions (the predicted speeds only)."""
+    from lms import fit
+
+    table = predictions(results)
+    return fit.prediction_steps(table[table["kind"] == "prediction"])
+
+
+def predictions_markdown(results, every_kmh=5):
+    table = predictions(results)
+    keep = table[(table["kind"] != "prediction") | (table["speed_kmh"] % every_kmh == 0)].sort_values("speed_kmh")
+    rows = [[f"{r['speed_kmh']:g}" + (" (the test)" if r["kind"] != "prediction" else ""), f"{r['peak_g']:.1f}",
+             f"{r['peak_time_ms']:.1f}", f"{r['dynamic_crush_m']:.3f}", f"{r['rebound_mps']:.2f}",
+             f"{r['restitution']:.3f}", f"{r['body_restitution']:.3f}", f"{r['max_crush_ratio']:.2f} ({r['most_crushed']})"]
+            for _, r in keep.iterrows()]
+    return _table(["speed [km/h]", "peak [g]", "at [ms]", "dynamic crush [m]", "body rebound [m/s]",
+                   "restitution (car)", "restitution (body)", "largest crush ratio"], rows)
+
+
+def sensitivity_markdown(results):
+    import pandas as pd
+
+    table = pd.read_csv(results / "tables" / "sensitivity-lambdas.csv")
+    return table_markdown(table, floats=2)
+
+
+def table_markdown(frame, floats=3):
+    rows = []
+    for _, r in frame.iterrows():
+        rows.append([f"{v:.{floats}f}" if isinstance(v, float) else str(v) for v in r.values])
+    return _table([str(c) for c in frame.columns], rows)
+
+
+def pipeline_times_markdown(results):
+    m = manifest(results)
+    rows = [[name, f"{seconds:.1f}"] for name, seconds in m["wall_time_s"].items()]
+    rows.append(["**total**", f"**{sum(m['wall_time_s'].values()):.1f}**"])
+    label = (f"Build of {m['created_utc']} at {_short_commit(m.get('git'))}, on {m['platform'].get('cpu')} "
+             f"({m['platform']['system']} {m['platform']['machine']}, Python {m['python']['version']}); "
+             f"command `{' '.join(m['command'])}`.")
+    return label + "\n\n" + _table(["step", "wall time [s]"], rows)
+
+
+def results_files_markdown(results):
+    m = manifest(results)
+    counts = {}
+    for path in m["outputs"]:
+        top = path.split("/")[0] if "/" in path else path
+        counts[top] = counts.get(top, 0) + 1
+    what = {"notebooks": "the executed notebooks (the [gallery](gallery/index.md) renders them)",
+            "figures": "every figure, by run", "summaries": "`lms run --json` of each mode, `lms fit --json` of the test",
+            "tables": "claims, variant study, sensitivity, sweep (Parquet), predictions, as CSV",
+            "recordings": "Rerun timelines", "datasets": "the car fitted to the crash test, as a dataset",
+            "report.md": "the paper against the reproduction"}
+    return _table(["in results/", "files", "what"], [[f"`{k}`", v, what.get(k, "")] for k, v in sorted(counts.items())])
+
+
+# -- benchmarks ---------------------------------------------------------------------------------
+
+def _machine_label(record):
+    machine, git = record.get("machine", {}), record.get("git", {})
+    return (f"{machine.get('cpu') or 'unknown CPU'}, {machine.get('cores')} cores, {machine.get('system')} "
+            f"(host `{machine.get('host')}`), Python {machine.get('python')}; commit {_short_commit(git)}; "
+            f"{record.get('created_utc')}")
+
+
+def _value(value):
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        if value != 0 and (abs(value) >= 1e5 or abs(value) < 1e-3):
+            return f"{value:.3g}"
+        return f"{value:.4g}"
+    if isinstance(value, (list, tuple)):
+        return ", ".join(_value(v) for v in value)
+    return str(value)
+
+
+# the figures each benchmark's summary row shows: (results key, what it is, format)
+HEADLINES = {
+    "kernel_speed": [("single_ratio", "simulate / baseline (summary only)", "{:.0f}×"),
+                     ("history_ratio", "with history", "{:.0f}×"), ("batch_ratio", "batch, per design", "{:.0f}×")],
+    "cold_start": [("import_lms_s", "import lms", "{:.2f} s"), ("first_run_s", "first lms run", "{:.2f} s"),
+                   ("first_batch_s", "first batch", "{:.1f} s")],
+    "kernel_ab": [("a_over_b", "A / B (above 1: this kernel faster)", "{:.2f}")],
+    "lanes_ab": [("a_over_b", "A / B (above 1: B faster)", "{:.2f}")],
+    "sweep_speed": [("local_designs_per_s", "designs/s, local", "{:,.0f}"),
+                    ("dask_over_local", "Dask / local", "{:.3f}")],
+    "explorer_latency": [("python_update_ms", "update in Python", "{:.1f} ms"),
+                         ("browser_median_ms", "key press to painted plot", "{:.0f} ms")],
+}
+
+
+def benchmarks_markdown():
+    records = benchmark_records()
+    if not records:
+        return ("No benchmark records yet: run a script of `benchmarks/` with `--json benchmarks/runs/NAME.json`.\n")
+    rows = []
+    for record in records:
+        found = record["results"]
+        figures = "; ".join(f"{label} {fmt.format(found[key])}" for key, label, fmt in HEADLINES.get(record["benchmark"], [])
+                            if key in found)
+        rows.append([f"[`{record['benchmark']}`](#{record['file'][:-5].replace('_', '-').lower()})", figures,
+                     record["machine"].get("cpu"), _short_commit(record.get("git")), record["created_utc"][:10]])
+    out = ["Each record's headline figures (all it measured is in its section below):\n",
+           _table(["script", "headline", "CPU", "commit", "date"], rows)]
+    for record in records:
+        out.append(f"({record['file'][:-5].replace('_', '-').lower()})=\n### `{record['benchmark']}`, {record['created_utc'][:10]}\n")
+        out.append(f"*{_machine_label(record)}.* Command: `{' '.join(['python3', *record['argv']])}`\n")
+        rows = [[f"`{key}`", _value(value)] for key, value in record["results"].items()]
+        out.append(_table(["measured", "value"], rows))
+    return "\n".join(out)
+
+
+# -- the command line ---------------------------------------------------------------------------
+
+def cli_markdown():
+    """Every ``lms`` command's ``--help``, as argparse prints it (80 columns)."""
+    import argparse as _argparse
+
+    os.environ["COLUMNS"] = "100"
+    from lms import cli
+
+    parser = cli.build_parser()
+    parser.prog = "lms"
+    out = ["```text", parser.format_help().rstrip(), "```", ""]
+    commands = next(a for a in parser._actions if isinstance(a, _argparse._SubParsersAction))
+    for name, sub in commands.choices.items():
+        out += [f"## `lms {name}`", "", "```text", sub.format_help().rstrip(), "```", ""]
+    return "\n".join(out)
+
+
+# -- the gallery ----------------------------------------------------------------------------------
+
+def write_gallery(results):
+    """Copy the executed notebooks into ``docs/gallery`` and return the gallery's cards (Markdown)."""
+    import base64
+
+    import nbformat
+
+    thumbs = GENERATED / "thumbs"
+    thumbs.mkdir(parents=True, exist_ok=True)
+    cards = []
+    for name, text in NOTEBOOKS.items():
+        source = results / "notebooks" / f"{name}.ipynb"
+        nb = nbformat.read(source, as_version=4)
+        _copy_if_changed(source, GALLERY / f"{name}.ipynb")
+        title = next((line.lstrip("# ").strip() for cell in nb.cells if cell.cell_type == "markdown"
+                      for line in cell.source.splitlines() if line.startswith("# ")), name)
+        png = next((o["data"]["image/png"] for cell in nb.cells if cell.cell_type == "code"
+                    for o in cell.get("outputs", []) if "image/png" in o.get("data", {})), None)
+        thumb = ""
+        if png is not None:
+            path = thumbs / f"{name}.png"
+            data = base64.b64decode(png)
+            if not path.is_file() or path.read_bytes() != data:
+                path.write_bytes(data)
+            thumb = f"[![{name}](../_generated/thumbs/{name}.png)]({name}.ipynb)\n\n"
+        cards.append(f"## [{name}]({name}.ipynb)\n\n{thumb}**{title}.** {text}.\n")
+    return "\n".join(cards)
+
+
+def report_markdown(results):
+    """The pipeline's report (``results/report.md``), its figure links pointed at the copied figures."""
+    text = (results / "report.md").read_text(encoding="utf-8")
+    target = GENERATED / "report-figures"
+    for link in sorted(set(re.findall(r"\]\((figures/[^)]+)\)", text))):
+        destination = target / link[len("figures/"):]
+        destination.parent.mkdir(parents=True, exist_ok=True)
+        _copy_if_changed(results / link, destination)
+    return text.replace("](figures/", "](/_generated/report-figures/")
+
+
+def report_section(results, title, tables=True):
+    """One ``## `` section of the pipeline's report, without its heading (and, `tables` false, without
+    its tables); `MissingResults` if absent."""
+    text = report_markdown(results)
+    start = text.find(f"\n## {title}")
+    if start < 0:
+        raise MissingResults(f"{results / 'report.md'} has no section {title!r}")
+    body = text[text.index("\n", start + 1) + 1:]
+    end = body.find("\n## ")
+    body = (body if end < 0 else body[:end]).strip() + "\n"
+    if not tables:
+        body = re.sub(r"\n+", "\n\n", "\n".join(line for line in body.splitlines() if not line.startswith("|")))
+    return body
+
+
+# modules left out of the API pages, with the reason the API index gives
+API_EXCLUDED = {"cli": "documented by its own --help on the command-line page; build_parser and main have no "
+                       "docstrings yet"}
+
+
+def api_modules_missing():
+    """lms modules that have neither a page under ``docs/api`` in a group's toctree nor a stated exclusion."""
+    modules = sorted(p.stem for p in (ROOT / "lms").glob("*.py") if not p.stem.startswith("_"))
+    listed = set()
+    for group in (DOCS / "api").glob("*.md"):
+        listed |= set(re.findall(r"^lms\.(\w+)$", group.read_text(encoding="utf-8"), re.M))
+    return [m for m in modules if m not in API_EXCLUDED and not (m in listed and (DOCS / "api" / f"lms.{m}.rst").is_file())]
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--readme", action="store_true", help="rewrite (or --check) the README's generated blocks")
+    parser.add_argument("--check", action="store_true", help="only say whether they agree with the results")
+    args = parser.parse_args(argv)
+    if not args.readme:
+        write_all()
+        print(f"wrote {GENERATED}")
+        return 0
+    try:
+        if args.check:
+            bad = readme_mismatches()
+            for name, found, expected in bad:
+                print(f"README block {name!r} disagrees with the results:\n  README:  {found!r}\n  results: {expected!r}",
+                      file=sys.stderr)
+            return 1 if bad else 0
+        changed = write_readme()
+    except MissingResults as error:
+        print(error, file=sys.stderr)
+        return 2
+    print(f"README: {', '.join(changed) or 'nothing'} rewritten")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
