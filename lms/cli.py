@@ -491,8 +491,7 @@ def _search(args):
     found = search_energy_indices(design, options, members=members, ke_end_max=args.ke_end_max,
                                   lambda_sum_tolerance=args.lambda_sum_tolerance,
                                   max_crush_ratio=args.max_crush_ratio, beyond_length_max=args.beyond_length_max,
-                                  speed_range_kmh=speed_range, popsize=args.popsize, maxiter=args.maxiter,
-                              seed=args.seed, progress=progress)
+                                  popsize=args.popsize, maxiter=args.maxiter, seed=args.seed, progress=progress)
     # a goal's value is null where it has none (a body that never stops); any other value must be finite
     goals = [{"kind": r.kind, "quantity": r.quantity, "value": r.value if np.isfinite(r.value) else None,
               "limit": r.limit, "sense": r.sense, "met": bool(r.met)} for r in found.goals.itertuples()]
