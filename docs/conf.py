@@ -71,9 +71,6 @@ numpydoc_show_class_members = False  # autodoc lists the members; no second tabl
 numpydoc_validation_checks = {"GL08"}  # the object has no docstring
 numpydoc_validation_exclude = {
     r"\.__init__$", r"\.__post_init__$", r"\.__call__$",
-    # Three members of modules another engineer is rewriting (lms/options.py, lms/sweep.py) have no
-    # docstring yet; they are excluded by name, not by module, until those modules are free to edit.
-    r"^lms\.options\.Options\.to_dict$", r"^lms\.sweep\.Parameter\.unit$", r"^lms\.sweep\.Space\.mode$",
 }
 nitpicky = True
 # The project has no network at build time (no intersphinx): names of other projects that

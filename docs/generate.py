@@ -93,7 +93,13 @@ def variants(results=None):
 
 
 def manifest(results=None):
-    return _json(require_results(results) / "manifest.json")
+    """The build's manifest; MissingResults if the pipeline could not complete it (`write_manifest`)."""
+    path = require_results(results) / "manifest.json"
+    m = _json(path)
+    if "incomplete" in m:
+        raise MissingResults(f"{path}: the build's manifest is incomplete ({m['incomplete']}), so its machine and "
+                             "commit cannot be labelled: fix the cause and run the pipeline again")
+    return m
 
 
 def reference_fits():
@@ -118,9 +124,9 @@ def _label(row):
 
 
 def _table(header, rows, align=None):
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join(align or ["---"] * len(header)) + "|"]
-    lines += ["| " + " | ".join(str(cell) for cell in row) + " |" for row in rows]
-    return "\n".join(lines) + "\n"
+    from lms.report import markdown_table  # one writer of tables: bars in cells escaped
+
+    return markdown_table(header, rows, align) + "\n"
 
 
 def _short_commit(git):
@@ -633,8 +639,8 @@ def report_section(results, title, tables=True):
 
 
 # modules left out of the API pages, with the reason the API index gives
-API_EXCLUDED = {"cli": "documented by its own --help on the command-line page; build_parser and main have no "
-                       "docstrings yet"}
+API_EXCLUDED = {"cli": "documented by its own --help, printed on the command-line page (its Python side is "
+                       "main and build_parser, which the command wraps)"}
 
 
 def api_modules_missing():

@@ -50,12 +50,12 @@ FIT_OBJECTIVE = """objective J (lower is better), over the window of evaluation 
   the residual crush is a target, not a term: the test's (average of the EV5's damage profile
         DPD1-6) against the model's permanent set (clearances plus each member's set at release
         along the body's last chain to release), which one unloading slope keeps far above it
-constraints over 30-70 km/h (--speed-range): every crush member past its peak force at the
-  lowest speed, every member inside its limits at the highest
   --objective pulses (the fit before physical bounds): J = 0.8 e_body + 0.2 e_engine
   a member breaks its limits: J = 101 + 10 * sum(violations) + the above
 constraints: every member's |d|max / L <= 1, work beyond the crush lengths <= 1 % of E0 (each
-  violation past its limit over the limit, at most 100)
+  violation past its limit over the limit, at most 100); and over 30-70 km/h (--speed-range):
+  every crush member past its peak force at the lowest speed, every member inside its limits at
+  the highest
 fitted: the members' lambda (as shares summing to 1), gamma, the crush lengths and the crush
   members' p within the --bounds file (default data/fit/bounds.csv, physical: lengths
   0.05-1.0 m, mounts 0.01-0.10 m, p 0.02-0.20, no chain of members from the barrier to the body
@@ -222,6 +222,7 @@ def _outputs(pairs):
 
 
 def build_parser():
+    """The ``lms`` command's argument parser, one subcommand per task (``lms --help``)."""
     parser = _Parser(prog="lms", description="Lumped mass-spring frontal-crash models (Ofochebe et al. 2015).")
     parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -307,7 +308,7 @@ def build_parser():
                      help="bounds CSV of the fitted parameters (default physical: data/fit/bounds.csv, with the "
                           "rows of the topology folder's own bounds.csv, if it has one, added or replacing)")
     fit.add_argument("--objective", default="whole", metavar="{whole,pulses}",
-                     help="whole: pulses, delta-V, crush, rebound, residual crush; pulses: the pulses alone")
+                     help="whole: the pulses, dynamic crush and rebound (the residual crush a target); pulses: the pulses alone")
     fit.add_argument("--members", help="comma-separated members whose λ is fitted (default: all)")
     fit.add_argument("--lengths", help="comma-separated members whose crush length is fitted (default: those the "
                                        "bounds give a range; 'none' for none)")
@@ -356,6 +357,7 @@ def build_parser():
 
 
 def main(argv=None):
+    """Run ``lms`` with `argv` (default: the command line); the exit status: 0 done, 2 refused."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

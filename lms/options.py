@@ -99,6 +99,7 @@ class Options:
         return int(round(self.t_end_s / self.dt_s))
 
     def to_dict(self):
+        """The options as a JSON-ready dict, one entry per field (units as on the fields)."""
         return asdict(self)
 
 

@@ -42,9 +42,15 @@ def _interval(low, high):
     return f"≥ {lo}" if lo else f"≤ {hi}"
 
 
-def _table(header, rows):
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+def markdown_table(header, rows, align=None):
+    """A Markdown table of `header` and `rows` (any values, as str); `align`: one ``---``/``--:`` per column."""
+    # a bar inside a cell (|δ|max / L) would end the cell: escaped, or the row has too many cells and
+    # markdown renders the whole table as a paragraph of bars
+    def cell(value):
+        return str(value).replace("|", "\\|")
+
+    lines = ["| " + " | ".join(map(cell, header)) + " |", "|" + "|".join(align or ["---"] * len(header)) + "|"]
+    lines += ["| " + " | ".join(cell(c) for c in row) + " |" for row in rows]
     return "\n".join(lines)
 
 
@@ -214,7 +220,7 @@ def lambda_sensitivity_section(space, sobol):
             r = table.loc[(output, parameter.name)]
             row += [_index(r["S1"], r["S1_conf"]), _index(r["ST"], r["ST_conf"])]
         rows.append(row)
-    out.append(_table(header, rows) + "\n")
+    out.append(markdown_table(header, rows) + "\n")
     c = sobol.convergence
     largest = c[c["n"] == c["n"].max()].set_index(["output", "parameter"])["ST"]
     half = c[c["n"] == c["n"].max() // 2].set_index(["output", "parameter"])["ST"]
@@ -302,30 +308,30 @@ def crash_test_section(crash_test):
     if s.get("terms"):
         rows = [[k, _num(v["measured"]), _num(v["simulated"]), _num(v["error"]), _num(v["weight"])]
                 for k, v in s["terms"].items()]
-        out.append("The terms of J:\n\n" + _table(["term", "measured", "simulated", "error e", "weight"], rows) + "\n")
+        out.append("The terms of J:\n\n" + markdown_table(["term", "measured", "simulated", "error e", "weight"], rows) + "\n")
     if s.get("targets"):
         rows = [[t["target"], _num(t.get("measured")), _num(t["simulated"]), "met" if t["met"] else "**missed**"]
                 for t in s["targets"]]
-        out.append("The targets a fitted car is held to:\n\n" + _table(["target", "measured", "simulated", ""], rows)
+        out.append("The targets a fitted car is held to:\n\n" + markdown_table(["target", "measured", "simulated", ""], rows)
                    + "\n")
     if s.get("bounds"):
         rows = [[b["parameter"], b["applies_to"], _num(b["low"]), _num(b["high"]), _num(b["value"]),
                  "**active**" if b["active"] else "", b["source"]] for b in s["bounds"]]
         out.append("Every bound and whether it holds the fitted car:\n\n"
-                   + _table(["parameter", "applies to", "low", "high", "fitted", "", "source"], rows) + "\n")
+                   + markdown_table(["parameter", "applies to", "low", "high", "fitted", "", "source"], rows) + "\n")
     rows = [[m, _num(v["lambda"]), _num(v["crush_length_m"], 3), _num(v["elastic_range_m"], 3),
              _num(v["steady_force_N"] / 1000, 4), _num(v["peak_force_N"] / 1000, 4), f"{v['max_crush_ratio']:.3f}",
              _pct(v["energy_fraction"])] for m, v in s["parameters"]["members"].items()]
     out.append(f"Fitted parameters (γ = {_num(s['parameters']['gamma'])}; δp = pL is the elastic range, the paper's "
                "p times the fitted length):\n\n"
-               + _table(["member", "λ", "L [m]", "δp [m]", "F_s [kN]", "F_p [kN]", "|δ|max / L", "absorbed [E0]"],
+               + markdown_table(["member", "λ", "L [m]", "δp [m]", "F_s [kN]", "F_p [kN]", "|δ|max / L", "absorbed [E0]"],
                         rows) + "\n")
     keys = ("corridor", "phase", "magnitude", "slope", "overall")
     rows = [[f"{mass} ({label})"] + [f"{r[k]:.3f}" for k in keys] + [r["grade"]]
             for label, ratings in (("fitted", s["iso18571"]), ("paper's car, unfitted", s["start"]["iso18571"]))
             for mass, r in ratings.items()]
     out.append("ISO/TS 18571 ratings, the measured pulse as reference (over the window):\n\n"
-               + _table(["pulse", *keys, "grade"], rows) + "\n")
+               + markdown_table(["pulse", *keys, "grade"], rows) + "\n")
     masses_rated = list(s["metrics"])
     rows = []
     for key, label, scale in METRIC_ROWS:
@@ -336,7 +342,7 @@ def crash_test_section(crash_test):
                 cells.append(_num(None if value is None else value * scale))
         rows.append([label] + cells)
     out.append("Pulse metrics, measured beside simulated (CFC 60, over the window):\n\n"
-               + _table(["metric"] + [f"{m} {side}" for m in masses_rated for side in ("measured", "simulated")],
+               + markdown_table(["metric"] + [f"{m} {side}" for m in masses_rated for side in ("measured", "simulated")],
                         rows) + "\n")
     if s.get("predictions"):
         rows = [[_num(r["speed_kmh"]), "fit (the test's speed)" if r["kind"] == "fit" else "**prediction**",
@@ -346,7 +352,7 @@ def crash_test_section(crash_test):
                 for r in s["predictions"]]
         out.append("**Predictions** of the fitted car at other speeds, its members' forces unchanged (γ rescaled by "
                    "(V_fit / V)²) — not measured, no test holds them:\n\n"
-                   + _table(["speed [km/h]", "", "peak [g] (CFC 60)", "dynamic crush [m]", "zero velocity [ms]",
+                   + markdown_table(["speed [km/h]", "", "peak [g] (CFC 60)", "dynamic crush [m]", "zero velocity [ms]",
                              "rebound [m/s]", "KE at the end [E0]", "OLC [g]", "largest |δ|max / L",
                              "beyond L [E0]"], rows) + "\n")
     if s.get("prediction_steps"):
@@ -364,7 +370,7 @@ def crash_test_section(crash_test):
                  f"{_num(r['residual_crush_m'], 3)} / {_num(r['residual_crush_m_measured'], 3)}", r["targets_met"]]
                 for r in s["topologies"]]
         out.append("**The topologies compared** on both tests, from the same defaults (simulated / measured):\n\n"
-                   + _table(["fit", "parameters", "per moving mass", "J", "body ISO", "engine ISO", "crush [m]",
+                   + markdown_table(["fit", "parameters", "per moving mass", "J", "body ISO", "engine ISO", "crush [m]",
                              "rebound [m/s]", "residual [m]", "targets met"], rows) + "\n")
     second = s.get("second_car")
     if second:
@@ -424,7 +430,7 @@ def build(results, options, evaluation, study, sensitivity, figures, lambda_sens
     keys = ["peak_body_decel_g", "peak_time_ms", "body_stop_ms", "front_share", "beyond_length_energy_fraction",
             "kinetic_energy_fraction_end", "energy_closure_error"]
     heads = {mode: headline(r) for mode, r in results.items()}
-    out.append(_table(["quantity"] + list(results), [[k] + [_num(heads[m][k]) for m in results] for k in keys]) + "\n")
+    out.append(markdown_table(["quantity"] + list(results), [[k] + [_num(heads[m][k]) for m in results] for k in keys]) + "\n")
 
     out.append("## Zone 4: what the paper's results require\n")
     out.append(zone4_finding(study, first.design) + "\n")
@@ -435,12 +441,12 @@ def build(results, options, evaluation, study, sensitivity, figures, lambda_sens
                 rows.append([mode, m["name"], f"{m['crush_length_m']:g}", f"{m['max_crush_ratio']:.2f}",
                              _pct(m["energy_fraction"]), _pct(m["beyond_length_energy_fraction"])])
     out.append("Members crushed beyond their lengths under the chosen options:\n\n"
-               + _table(["mode", "member", "L [m]", "|d|max / L", "absorbed", "of it beyond L"], rows) + "\n")
+               + markdown_table(["mode", "member", "L [m]", "|d|max / L", "absorbed", "of it beyond L"], rows) + "\n")
 
     out.append("## Claims\n")
     out.append("Each claim reads the paper's words quoted in `data/paper_claims.csv` (column `rationale`); each "
                "physical quantity is claimed once.\n")
-    out.append(_table(["claim", "kind", "mode", "paper", "ours", "ours − paper", "accepted", "holds", "if not, why"],
+    out.append(markdown_table(["claim", "kind", "mode", "paper", "ours", "ours − paper", "accepted", "holds", "if not, why"],
                       claims_rows(evaluation, study, options)) + "\n")
     failing = evaluation[~evaluation["holds"]]
     never = [cid for cid in failing.index if not study.holds.loc[cid].any()]
@@ -455,20 +461,20 @@ def build(results, options, evaluation, study, sensitivity, figures, lambda_sens
                  f"{100 * row['beyond_length_energy_fraction']:.1f}", f"{100 * row['difference']:+.1f}"]
                 for _, row in m.iterrows()]
         out.append(f"**{mode}** (share of E0, %)\n\n"
-                   + _table(["member", "λ (input)", "absorbed", "of it beyond L", "absorbed − λ"], rows) + "\n")
+                   + markdown_table(["member", "λ (input)", "absorbed", "of it beyond L", "absorbed − λ"], rows) + "\n")
 
     out.append("## Interpretation variant study\n")
     out.append(f"**Rule.** {DEFAULT_RULE}\n")
     out.append("Weightings: " + "; ".join(f"`{k}` — {v[0]}" for k, v in WEIGHTINGS.items()) + ". Beyond L: the share "
                "of E0 absorbed beyond the crush lengths.\n")
-    out.append(_table(RANKING_HEADER, ranking_rows(study)) + "\n")
+    out.append(markdown_table(RANKING_HEADER, ranking_rows(study)) + "\n")
     best = _label(study.best)
     robust = study.robustness()
     kept = int(robust["kept"].sum())
     ranks = [f"{w} {int(study.table[f'rank_{w}'].iloc[0])}" for w in WEIGHTINGS]
     out.append(f"The rule picks `{best}`. Its rank under each weighting alone: {', '.join(ranks)}. Robustness — "
                f"{'it stays first' if kept == len(robust) else f'it stays first in {kept} of {len(robust)} changes'}:\n")
-    out.append(_table(["change", "the pick's rank (mean rank after the change)", "first", "kept"],
+    out.append(markdown_table(["change", "the pick's rank (mean rank after the change)", "first", "kept"],
                       [[change, f"{r['rank']:.2f}", f"`{r['first']}`", "yes" if r["kept"] else "**no**"]
                        for change, r in robust.iterrows()]) + "\n")
 
@@ -476,7 +482,7 @@ def build(results, options, evaluation, study, sensitivity, figures, lambda_sens
     rows = [[r["parameter"], _num(r["value"]), r["mode"], _num(r["peak_body_decel_g"]), _num(r["front_share"], 3),
              _num(r["beyond_length_energy_fraction"], 3), _num(r["kinetic_energy_fraction_end"], 3)]
             for _, r in sensitivity.iterrows()]
-    out.append(_table(["parameter", "value", "mode", "peak [g]", "front share", "beyond L", "KE end"], rows) + "\n")
+    out.append(markdown_table(["parameter", "value", "mode", "peak [g]", "front share", "beyond L", "KE end"], rows) + "\n")
 
     if lambda_sensitivity is not None:
         out.append(lambda_sensitivity_section(*lambda_sensitivity))

@@ -109,7 +109,7 @@ MIN_TASK_S = 0.1
 MIN_CHUNKS = 32
 MAX_CHUNK = 4096
 MANIFEST = "_manifest.json"
-FORMAT = "lms-sweep/1"
+FORMAT = "lms-sweep/2"  # 2: every part stamped with its sweep and chunk (1 had no stamps)
 # What a resumed sweep must share with the one it resumes; a digest of them stamps every part file.
 RESUME_KEYS = ("format", "space_sha256", "design_sha256", "n", "seed", "sampler", "chunk", "options")
 PART_KEY = b"lms-sweep"
@@ -186,6 +186,7 @@ class Parameter:
 
     @property
     def unit(self):
+        """The unit the parameter is given in, as its kind states it (e.g. ``"m"``, ``"-"``)."""
         return KINDS[self.kind][3]
 
     def from_unit(self, u):
@@ -250,6 +251,7 @@ class Space:
 
     @property
     def mode(self):
+        """The structural mode of the design the space varies (the space file's ``mode``)."""
         return self.design.mode
 
     def base_values(self):
@@ -1050,6 +1052,11 @@ def _read_manifest(out):
         raise ValueError(f"{path}: expected the JSON manifest lms sweep wrote ({error}); delete the folder or "
                          "choose another out") from None
     required = (*RESUME_KEYS, "n_chunks")
+    if isinstance(manifest, dict) and manifest.get("format") == "lms-sweep/1":
+        raise ValueError(f"{path}: written by an older lms (format 'lms-sweep/1', whose parts carry no stamp of their "
+                         f"sweep): expected format {FORMAT!r}; its parts are intact Parquet files "
+                         "(pyarrow.parquet reads them), and the same sweep into a new out resumes nothing but runs "
+                         "anew")
     if not isinstance(manifest, dict) or manifest.get("format") != FORMAT or any(k not in manifest for k in required):
         found = type(manifest).__name__ if not isinstance(manifest, dict) else (
             f"format {manifest.get('format')!r}, keys {', '.join(sorted(map(str, manifest))) or 'none'}")

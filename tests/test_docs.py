@@ -134,6 +134,16 @@ def test_the_site_has_its_pages(site, generate):
         assert (site / "gallery" / f"{name}.html").is_file(), name
     api = (site / "api" / "lms.simulate.html").read_text(encoding="utf-8")
     assert 'id="lms.simulate.simulate"' in api and 'id="lms.simulate.simulate_batch"' in api
+    # a Markdown table that did not parse (a bar in a cell) shows as a paragraph of bars
+    raw = [str(p.relative_to(site)) for p in site.rglob("*.html") if "<p>| " in p.read_text(encoding="utf-8")]
+    assert not raw, raw
+
+
+def test_a_bar_in_a_cell_is_escaped():
+    from lms.report import markdown_table
+
+    table = markdown_table(["member", "|δ|max / L"], [["rail", "|x|"]])
+    assert table.splitlines() == ["| member | \\|δ\\|max / L |", "|---|---|", "| rail | \\|x\\| |"]
 
 
 class _Links(html.parser.HTMLParser):
@@ -282,3 +292,11 @@ def test_the_benchmark_records_are_labelled(generate):
         assert record["machine"]["cpu"] and record["machine"]["cores"], record["file"]
         assert record["git"]["commit"] and record["created_utc"] and record["results"], record["file"]
         assert record["file"].startswith(record["benchmark"]), record["file"]
+
+
+def test_an_incomplete_manifest_is_refused_by_name(generate, tmp_path, monkeypatch):
+    # the pipeline keeps a build whose manifest it could not make (write_manifest): the docs say so, no KeyError
+    (tmp_path / "manifest.json").write_text(json.dumps({"incomplete": "PackageNotFoundError: voila"}))
+    monkeypatch.setattr(generate, "require_results", lambda results=None: tmp_path)
+    with pytest.raises(generate.MissingResults, match="manifest is incomplete .PackageNotFoundError: voila"):
+        generate.manifest()

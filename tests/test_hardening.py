@@ -202,6 +202,26 @@ def test_resume_refuses_a_part_of_another_space_with_the_same_rows(tmp_path, fin
     assert _frame(out).equals(before)
 
 
+def test_a_sweep_of_the_format_before_stamps_is_named_as_older(finished, capsys):
+    # a sweep written before its parts were stamped (format 1): intact, and said to be so, on resume and read
+    import pyarrow.parquet as pq
+
+    out, argv = finished
+    capsys.readouterr()
+    manifest = json.loads((out / "_manifest.json").read_text())
+    manifest["format"] = "lms-sweep/1"
+    (out / "_manifest.json").write_text(json.dumps(manifest))
+    for part in sorted(out.glob("part-*.parquet")):
+        table = pq.read_table(part)
+        pq.write_table(table.replace_schema_metadata({}), part)  # as format 1 wrote them: no stamp
+    files = {p.name: p.read_bytes() for p in out.iterdir()}
+    err = _refused(capsys, argv)
+    assert err.count("\n") == 1 and "written by an older lms (format 'lms-sweep/1'" in err and "delete" not in err
+    with pytest.raises(ValueError, match="written by an older lms"):
+        sweep.read_sweep(out)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == files
+
+
 @pytest.mark.parametrize("damage,named", [
     (lambda out: (out / "_manifest.json").write_text("[1, 2]"), "_manifest.json"),
     (lambda out: (out / "_manifest.json").write_bytes((out / "_manifest.json").read_bytes()[:300]), "_manifest.json"),
@@ -381,10 +401,13 @@ def test_a_recording_starts_with_rerun_header(recording):
     (b"not a recording at all", "found a file starting b'not '"),
     (b"RRF2", "found 4 bytes"),
     ("truncated", "expected a Rerun recording that decodes to its end"),
-], ids=["empty", "junk", "header-only", "truncated"])
+    ("header", "No recording store found"),  # rerun's header and nothing logged
+], ids=["empty", "junk", "magic-only", "truncated", "header-only"])
 def test_view_refuses_what_is_not_a_recording_before_serving(tmp_path, recording, capsys, viewer, content, found):
     path = tmp_path / "bad.rrd"
-    path.write_bytes(recording.read_bytes()[:len(recording.read_bytes()) // 2] if content == "truncated" else content)
+    data = recording.read_bytes()
+    path.write_bytes(data[:len(data) // 2] if content == "truncated" else data[:timeline.RRD_HEADER_BYTES]
+                     if content == "header" else content)
     capsys.readouterr()
     err = _refused(capsys, ["view", "--web", str(path)])
     assert err.startswith(f"lms: error: {path}: expected a Rerun recording") and found in err, err
@@ -400,6 +423,7 @@ def test_view_listens_on_loopback_unless_bind_says_otherwise(recording, capsys, 
 
 # -- the rating's compiled code ------------------------------------------------------------------------------------
 
+@pytest.mark.slow  # its first process may compile the DTW (about 30 s with a cold cache)
 def test_the_ratings_dtw_is_loaded_from_numbas_cache_in_a_second_process():
     pytest.importorskip("dtwalign")
     code = textwrap.dedent("""
