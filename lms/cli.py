@@ -378,12 +378,13 @@ def _wrote(path):
     print(f"wrote {path}", file=sys.stderr, flush=True)
 
 
-def _check_step(design, options, automatic=None, given=()):
+def _check_step(design, options, automatic=None, given=(), history=True):
     """The run's size and the explicit laws' step limit, named by CLI option.
 
     `automatic`: where the step was chosen from the design's laws (no --dt), what set the design
     (the dataset folder and the options given), so that a too fine step is blamed on them;
-    `given`: those options (--gamma, --v0), named among the remedies too.
+    `given`: those options (--gamma, --v0), named among the remedies too; `history`: False for a
+    command that keeps no history and has no --dt (lms search), whose step is its laws'.
     """
     from .simulate import step_limits, stiffest_member
 
@@ -407,6 +408,11 @@ def _check_step(design, options, automatic=None, given=()):
         raise CliError(f"{too_many} (member {member!r} is tuned to {slope:.3g} N/m between {masses}: check masses.csv "
                        f"and members.csv, whose masses and energy indices set it"
                        f"{''.join(f', and {flag}' for flag in given)})")
+    if not history:
+        if too_long:
+            raise CliError(f"--t-end = {options.t_end_s:g}: {options.n_steps:,} steps of {options.dt_s:.3g} s (the "
+                           f"step the searched laws allow), expected at most {MAX_STEPS:,} steps")
+        return
     if too_long or options.n_steps // options.record_every > MAX_HISTORY_ROWS:
         raise CliError(f"--t-end = {options.t_end_s:g} at --dt = {options.dt_s:g} (every {options.record_every}-th "
                        f"step kept): expected at most {MAX_STEPS:,} steps and {MAX_HISTORY_ROWS:,} history rows")
@@ -484,7 +490,8 @@ def _search(args):
     members = _member_list(args.members, "--members", design.member_ids)
     # the run's size at the step the search will take, before its first generation
     strongest, at_step = search_step(design, options, design.member_ids if members is None else members)
-    _check_step(strongest, at_step, automatic=f"dataset {args.dataset}, mode {args.mode}, every searched λ at 1")
+    _check_step(strongest, at_step, automatic=f"dataset {args.dataset}, mode {args.mode}, every searched λ at 1",
+                history=False)
 
     def progress(generation, best, evaluations):
         print(f"generation {generation:3d}/{args.maxiter}: best J = {best:.4f} ({evaluations} designs simulated)",

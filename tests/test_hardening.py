@@ -64,7 +64,8 @@ def no_simulation(monkeypatch):
 @pytest.mark.parametrize("argv,message", [
     (["--popsize", "1000000000"], "--popsize = 1000000000: expected an integer from 1 to 1,000"),
     (["--maxiter", "1000000000"], "--maxiter = 1000000000: expected an integer from 1 to 100,000"),
-    (["--t-end", "1e4"], "--t-end = 10000 at --dt = 1e-05 (every 10-th step kept): expected at most 100,000,000 steps"),
+    (["--t-end", "1e4"], "--t-end = 10000: 1,000,000,000 steps of 1e-05 s (the step the searched laws allow), "
+                         "expected at most 100,000,000 steps"),
 ])
 def test_search_sizes_are_refused_before_the_first_simulation(capsys, no_simulation, argv, message):
     err = _refused(capsys, ["search", "--mode", "normal", *argv])
