@@ -188,6 +188,9 @@ class Comparison:
                 ("residual_crush", "residual crush within 15 %", TARGETS["residual_crush_relative"], True)):
             if term in terms.index:
                 m, v = float(terms.loc[term, "measured"]), float(terms.loc[term, "simulated"])
+                if not math.isfinite(v):  # a permanent set not reached: a member still loaded when the run ends
+                    out.append({"target": label, "measured": m, "simulated": None, "off_by": None, "met": False})
+                    continue
                 off = abs(v - m) / m if relative else abs(v - m)
                 out.append({"target": label, "measured": m, "simulated": v, "off_by": off, "met": bool(off <= tolerance)})
         return out
@@ -206,7 +209,7 @@ class Comparison:
             "targets": self.targets(),
             "bounds": bounds,
             "objective": self.objective,
-            "errors": dict(self.errors),
+            "errors": {k: (float(v) if math.isfinite(v) else None) for k, v in self.errors.items()},
             "weights": dict(self.weights),
             "window_s": list(self.window_s),
             "iso18571": {m: r.to_dict() for m, r in self.ratings.items()},
@@ -1457,12 +1460,17 @@ def limitations(summary):
     if summary.get("targets"):
         out.append("Targets: " + "; ".join(
             f"{t['target']}: {'met' if t['met'] else 'MISSED'}"
-            + ("" if t.get("measured") is None else f" ({t['simulated']:.3f} against {t['measured']:.3f})")
+            + ("" if t.get("measured") is None else f" (not reached within the run, against {t['measured']:.3f})"
+               if t["simulated"] is None else f" ({t['simulated']:.3f} against {t['measured']:.3f})")
             for t in summary["targets"]) + ".")
     if any(t["target"].startswith("residual") for t in missed):
         sep = metrics.get("body", {}).get("measured", {}).get("separation_crush_m")
         vehicle = summary.get("test", {}).get("vehicle") or {}
         simulated = next(t["simulated"] for t in missed if t["target"].startswith("residual"))
+        if simulated is None:
+            out.append("The residual-crush target is not judged: a member of the body's chains still carries load "
+                       "when the run ends, so the car has no permanent set yet (a longer t_end would give it).")
+    if any(t["target"].startswith("residual") and t["simulated"] is not None for t in missed):
         said = ("The residual-crush target holds the model's permanent set (`permanent_set`: the body's last chain "
                 f"to release, its clearances plus its members' set, {simulated:.3f} m) to the average of the "
                 "six-point damage profile across the front (DPD1-6), which is smallest at the corners; the lumped "

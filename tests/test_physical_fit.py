@@ -566,3 +566,17 @@ def test_fit_cli_speed_range_reaches_the_fit_or_is_refused(capsys, monkeypatch):
         assert cli.main(["fit", "--test", str(NHTSA_10146), "--speed-range", bad]) == 2
         assert capsys.readouterr().err.startswith(f"lms: error: --speed-range = {bad}: expected low:high")
     assert len(seen) == 2  # no search started for a bad range
+
+
+def test_a_run_too_short_for_a_permanent_set_is_reported_not_judged():
+    # at t_end 0.06 s the Camry's members still carry load: no permanent set, the target not met, and the
+    # summary is still valid JSON (the pipeline's shortened build writes it)
+    from lms import jsonout
+
+    found = fit.fit_test(read_nhtsa(NHTSA_10146), options=lms.Options(t_end_s=0.06, unloading="elastic"), popsize=1,
+                         maxiter=1)
+    target = next(t for t in found.comparison.targets() if t["target"].startswith("residual"))
+    assert target["simulated"] is None and target["met"] is False
+    summary = json.loads(jsonout.dumps(found.summary()))
+    assert summary["errors"]["residual_crush"] is None
+    assert any("not judged" in line for line in fit.limitations(summary))
