@@ -830,8 +830,9 @@ def compare(design, measured, options=None, *, weights=None, window_s=None, cfc=
         pulses[f"measured_{mass}_g"] = on_t
         pulses[f"simulated_{mass}_g"] = sim
         errors[mass] = float(_errors(sim, on_t, inside))
+        # a step a law made finer need not land on t_end: the last record may fall a step short of it
         ratings[mass] = iso18571(t_measured, measured[mass].to_numpy(), sim, comparison_t_s=t,
-                                 t_start_s=window[0], t_end_s=window[1])
+                                 t_start_s=window[0], t_end_s=min(window[1], float(t[-1])))
         seen = (t_measured >= window[0] - 1e-12) & (t_measured <= window[1] + 1e-12)
         metrics[mass] = {
             "measured": pulse_metrics(t_measured[seen], measured[mass].to_numpy()[seen], design.v0_mps,
