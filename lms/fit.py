@@ -851,6 +851,11 @@ def compare(design, measured, options=None, *, weights=None, window_s=None, cfc=
     frame["beyond_length_energy_fraction"] = result.beyond_length_energy_fraction
     violations = _search.member_violations(frame, design.member_ids, max_crush_ratio, beyond_length_max)
     checks = []
+    if bounds is not None:  # the search's own check: fitted clearances and lengths that overfill a chain's room
+        excess = bounds.path_excess(design, np.array([[m.crush_length_m for m in design.members]]),
+                                    np.array([[m.clearance_m for m in design.members]]))
+        violations = np.hstack([violations, excess[:, None]])
+        checks.append(("path_excess", float(excess[0]), 0.0, "<="))
     if speed_range_kmh is not None:
         from .sweep import MEMBER_FIELDS
 

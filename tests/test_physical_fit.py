@@ -580,3 +580,19 @@ def test_a_run_too_short_for_a_permanent_set_is_reported_not_judged():
     summary = json.loads(jsonout.dumps(found.summary()))
     assert summary["errors"]["residual_crush"] is None
     assert any("not judged" in line for line in fit.limitations(summary))
+
+
+def test_compare_holds_a_chain_that_overfills_its_room_as_the_search_does():
+    test = read_nhtsa(NHTSA_10146)
+    stated = json.loads((FITS / "nhtsa-10146" / "fit.json").read_text())
+    design = lms.load_dataset(FITS / "nhtsa-10146").design("fitted")
+    resolved = fit.read_fit_bounds("physical", stated["search"]["topology"]).resolve(
+        fit.car_design(test, fit.start_design(stated["search"]["topology"])), test.vehicle)
+    # planted: a bumper-to-rail gap of 1.3 m, so bumper - rail - body needs more than the 1.365 m room
+    wide = design.with_member("rail", clearance_m=1.3)
+    options = lms.Options(unloading="elastic", t_end_s=0.1)
+    c = fit.compare(wide, fit.measured_pulses(test), options, test=test, bounds=resolved)
+    row = c.constraints.set_index("quantity").loc["path_excess"]
+    assert row["value"] > 0 and not row["met"] and not c.feasible and c.objective > fit.CONSTRAINT_FLOOR
+    kept = fit.compare(design, fit.measured_pulses(test), options, test=test, bounds=resolved)
+    assert kept.constraints.set_index("quantity").loc["path_excess", "value"] == 0
