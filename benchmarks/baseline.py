@@ -16,8 +16,8 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from lms import kernel
-from lms.simulate import member_table
+from lms.model import kernel
+from lms.model.tables import member_table
 
 G = 9.80665
 

@@ -4,7 +4,7 @@ Prints, on the Python side, the median over N changes of the front frame's λ (s
 frame + readouts) next to a baseline in the same process (the same update with the whole
 figure rendered by matplotlib's SVG backend) and the ratio; then, in a real browser (Voila on
 127.0.0.1, headless Chromium, Playwright), the median time from the key press that commits a λ
-to the updated plot decoded and painted (`lms.browser.control_latency`).
+to the updated plot decoded and painted (`lms.views.browser.control_latency`).
 
 Usage: python benchmarks/explorer_latency.py [--changes N] [--no-browser] [--json FILE]
 """
@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-from lms.explorer import Explorer
+from lms.views.explorer import Explorer
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import record  # noqa: E402
@@ -54,7 +54,7 @@ def main():
     if args.no_browser:
         record.write(args.json, "explorer_latency", found)
         return
-    from lms import browser
+    from lms.views import browser
 
     with browser.serve_explorer() as url, browser.explorer_page(url) as page:
         browser.control_latency(page, values=(0.47,))  # warm up

@@ -1,6 +1,6 @@
 """Two builds of the single-run kernel side by side in one process: this version against another.
 
-`lms/kernel.py` and another version of it (`--source-a FILE`, an older one from `git show`) are loaded
+`lms/model/kernel.py` and another version of it (`--source-a FILE`, an older one from `git show`) are loaded
 as modules of their own (numba's disk cache off, so both compile here). `run_single` of each runs
 the paper's normal design, summary only, in interleaved rounds (alternating who goes first); the
 outputs must be equal bit for bit; it prints the medians in ns a step and A / B (above 1 when B, the
@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 import lms
-from lms import layout
-from lms.simulate import member_table
+from lms.model import layout
+from lms.model.tables import member_table
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -29,7 +29,7 @@ import record  # noqa: E402
 def build(name, path):
     """A kernel.py as a module of its own, compiled in this process."""
     source = Path(path).read_text().replace("cache=True", "cache=False")
-    source = source.replace("from .layout import", "from lms.layout import")
+    source = source.replace("from .layout import", "from lms.model.layout import")
     module = importlib.util.module_from_spec(importlib.util.spec_from_loader(name, loader=None))
     exec(compile(source, f"<{name}>", "exec"), module.__dict__)
     return module
@@ -60,7 +60,7 @@ def main():
                           np.empty((0, nm), np.int8), none1, *out)
         return time.perf_counter() - start, out
 
-    a, b = build("kernel_a", args.source_a), build("kernel_b", ROOT / "lms" / "kernel.py")
+    a, b = build("kernel_a", args.source_a), build("kernel_b", ROOT / "lms" / "model" / "kernel.py")
     out_a, out_b = run(a)[1], run(b)[1]
     assert all(np.array_equal(x, y, equal_nan=True) for x, y in zip(out_a, out_b)), "the builds' outputs differ"
     times = {"a": [], "b": []}
@@ -69,7 +69,7 @@ def main():
             times[key].append(run(module)[0])
     ta, tb = (statistics.median(times[key]) / options.n_steps * 1e9 for key in ("a", "b"))
     print(f"{options.n_steps} steps ({options.unloading}), medians of {args.rounds} interleaved rounds: "
-          f"A (from {args.source_a}) {ta:.1f} ns a step, B (lms/kernel.py) {tb:.1f} ns; A / B = {ta / tb:.2f} "
+          f"A (from {args.source_a}) {ta:.1f} ns a step, B (lms/model/kernel.py) {tb:.1f} ns; A / B = {ta / tb:.2f} "
           "(outputs equal bit for bit)")
     record.write(args.json, "kernel_ab", {
         "source_a": str(args.source_a), "unloading": options.unloading, "steps": options.n_steps,

@@ -3,7 +3,7 @@
 The baseline is the same model on scipy's solve_ivp (RK45, rtol 1e-6, max_step 1e-4 s) with a
 plainly vectorised numpy right-hand side (benchmarks/baseline.py); its right-hand-side calls are
 printed, and its peak beside the kernel's to show it is the same model. Each round times, one after
-the other, the baseline, `lms.simulate` with only its summary read, `lms.simulate` with its history
+the other, the baseline, `lms.model.simulate` with only its summary read, `lms.model.simulate` with its history
 frame read, and a batch (`lms.simulate_batch` of 2,000 designs, set-up included, per design); every
 other round the kernels go first. A `simulate` contestant is called again and again over as much
 wall time as a baseline call takes (the median of its calls so far, a warm-up call included), and
@@ -31,7 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import lms  # noqa: E402
 from baseline import simulate_baseline  # noqa: E402
 import record  # noqa: E402
-from lms import kernel  # noqa: E402
+from lms.model import kernel  # noqa: E402
 
 TARGETS = {"single": 500, "history": 250, "batch": 3000}
 
@@ -115,7 +115,7 @@ def main():
     kern = lms.simulate(design, options).peak_body_decel_g
     print(f"baseline solve_ivp RK45 (vectorised numpy RHS): {median['baseline'] * 1e3:.1f} ms, {calls} RHS calls "
           f"({median['baseline'] / calls * 1e6:.0f} us a call, solver included), peak {peak:.3f} g (kernel {kern:.3f} g)")
-    rows = [("single", "lms.simulate, summary only"), ("history", "lms.simulate, history frame read"),
+    rows = [("single", "lms.model.simulate, summary only"), ("history", "lms.model.simulate, history frame read"),
             ("batch", f"lms.simulate_batch of {len(designs)}, per design")]
     found |= {"baseline_ms": median["baseline"] * 1e3, "baseline_rhs_calls": calls, "baseline_peak_g": peak,
               "kernel_peak_g": kern}

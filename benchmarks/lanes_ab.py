@@ -1,6 +1,6 @@
 """Two builds of the lanes' kernel side by side in one process: block size, vector width, or two versions.
 
-`lms/lanes.py` is loaded twice as modules of their own (numba's disk cache off, so each compiles
+`lms/model/lanes.py` is loaded twice as modules of their own (numba's disk cache off, so each compiles
 here): build A with `--lanes-a` designs a block, build B with `--lanes-b`, B optionally compiled with
 LLVM told to use `--width-b` doubles a vector (`-force-vector-width`; 0 leaves LLVM's choice).
 `--source-a FILE` builds A from another version of the file (an older one, from `git show`). Both
@@ -28,16 +28,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import lms  # noqa: E402
 import record  # noqa: E402
 from kernel_speed import random_designs  # noqa: E402
-from lms import layout  # noqa: E402
-from lms.simulate import largest_step  # noqa: E402
+from lms.model import layout  # noqa: E402
+from lms.model.simulate import largest_step  # noqa: E402
 
 
-def build(name, lanes, path=ROOT / "lms" / "lanes.py"):
+def build(name, lanes, path=ROOT / "lms" / "model" / "lanes.py"):
     """A lanes.py (lms's, by default) as a module of its own with `lanes` designs a block, compiled here."""
     source = Path(path).read_text()
-    for old, new in (("cache=True", "cache=False"), ("from .kernel import", "from lms.kernel import"),
-                     ("from . import layout", "from lms import layout"),
-                     ("from .layout import", "from lms.layout import")):
+    for old, new in (("cache=True", "cache=False"), ("from .kernel import", "from lms.model.kernel import"),
+                     ("from . import layout", "from lms.model import layout"),
+                     ("from .layout import", "from lms.model.layout import")):
         source = source.replace(old, new)
     marker = "\nLANES = "
     start = source.index(marker) + len(marker)
@@ -53,7 +53,7 @@ def main():
     parser.add_argument("--lanes-a", type=int, default=16)
     parser.add_argument("--lanes-b", type=int, default=32)
     parser.add_argument("--width-b", type=int, default=0, help="doubles a vector for build B (0: LLVM's choice)")
-    parser.add_argument("--source-a", type=Path, default=ROOT / "lms" / "lanes.py",
+    parser.add_argument("--source-a", type=Path, default=ROOT / "lms" / "model" / "lanes.py",
                         help="the lanes.py build A is made from (default: the package's)")
     parser.add_argument("--designs", type=int, default=512)
     parser.add_argument("--rounds", type=int, default=10)
@@ -68,7 +68,7 @@ def main():
     design = lms.load_dataset().design("normal")
     designs = random_designs(design, args.designs)
     options = dataclasses.replace(options, dt_s=min(largest_step(d, options) for d in [design, *designs]))
-    P, _ = importlib.import_module("lms.simulate")._tables(design, designs, options)
+    P, _ = importlib.import_module("lms.model.simulate")._tables(design, designs, options)
     free, rear, front = design.topology()
     inv_mass = 1.0 / np.array([[m.mass_kg for m in d.masses] for d in designs])[:, free]
     v0, e0, contact = (np.array([getattr(d, a) for d in designs], dtype=float)
@@ -104,16 +104,16 @@ def main():
     per = P.shape[0] * options.n_steps
     ta, tb = (statistics.median(times[k]) / per * 1e9 for k in ("a", "b"))
     width = f", {args.width_b} doubles a vector" if args.width_b else ""
-    source = "" if args.source_a == ROOT / "lms" / "lanes.py" else f", from {args.source_a}"
+    source = "" if args.source_a == ROOT / "lms" / "model" / "lanes.py" else f", from {args.source_a}"
     print(f"{args.designs} designs x {options.n_steps} steps ({options.unloading}, {options.bottoming}, "
           f"{options.two_way}), medians of {args.rounds} interleaved rounds, wall time "
-          f"on {lms.kernel.numba_threads()} threads: A ({a.LANES} lanes{source}) {ta:.1f} ns a design-step, "
+          f"on {lms.model.kernel.numba_threads()} threads: A ({a.LANES} lanes{source}) {ta:.1f} ns a design-step, "
           f"B ({b.LANES} lanes{width}) {tb:.1f} ns; A / B = {ta / tb:.2f} (outputs equal bit for bit)")
     record.write(args.json, "lanes_ab", {
         "source_a": str(args.source_a.relative_to(ROOT) if args.source_a.is_relative_to(ROOT) else args.source_a),
         "lanes_a": a.LANES, "lanes_b": b.LANES, "width_b": args.width_b, "designs": args.designs,
         "steps": options.n_steps, "rounds": args.rounds, "unloading": options.unloading,
-        "bottoming": options.bottoming, "two_way": options.two_way, "threads": lms.kernel.numba_threads(),
+        "bottoming": options.bottoming, "two_way": options.two_way, "threads": lms.model.kernel.numba_threads(),
         "a_ns_per_design_step": ta, "b_ns_per_design_step": tb, "a_over_b": ta / tb,
         "outputs_equal_bit_for_bit": True})
 

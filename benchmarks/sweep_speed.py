@@ -2,10 +2,10 @@
 
 Prints, for a design space (default: the paper's eight λ, ``data/spaces/paper-lambdas.toml``,
 150 ms at the default step):
-  1. the set-up of the member tables, vectorised (`lms.sweep.evaluate`'s) against one
-     `lms.Design` per sample (`Space.design_at` and `lms.simulate`'s `_arrays`), on up to
+  1. the set-up of the member tables, vectorised (`lms.studies.sweep.evaluation.evaluate`'s) against one
+     `lms.Design` per sample (`Space.design_at` and `lms.model.simulate`'s `_arrays`), on up to
      20,000 samples;
-  2. the whole sweep (`lms.sweep.run_sweep`, Parquet parts included) in this process on all
+  2. the whole sweep (`lms.studies.sweep.evaluation.run_sweep`, Parquet parts included) in this process on all
      cores: time and designs per second;
   3. the same sweep on a Dask `LocalCluster` of one single-threaded worker per core (started and
      warmed before the clock starts; its start-up is printed apart): time, designs per second, and
@@ -33,8 +33,10 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import lms  # noqa: E402
-from lms import kernel, sweep  # noqa: E402
-from lms.simulate import _arrays  # noqa: E402
+from lms.model import kernel
+from lms.model import tables  # noqa: E402
+from lms.studies import sweep  # noqa: E402
+from lms.model.simulate import _arrays  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import record  # noqa: E402
@@ -42,7 +44,7 @@ import record  # noqa: E402
 
 def _warm(space_path, t_end):
     """Load the numba kernels in a process (a worker's warm-up)."""
-    from lms import sweep as s
+    from lms.studies import sweep as s
 
     space = s.load_space(space_path).with_options(t_end_s=t_end)
     s.evaluate(space, space.sample(16, "sobol", 0))
@@ -53,10 +55,10 @@ def setup_cost(space, values):
     """Seconds to build the member tables of `values`: vectorised, and one Design per sample."""
     options = space.options_for(values)
     start = time.perf_counter()
-    batch = sweep._Batch.of(space, values)
+    batch = sweep.batch_of(space, values)
     rows = np.flatnonzero(batch.valid)
-    P, fs, fp = sweep._member_tables(space.design, batch, rows, options)
-    sweep._law_limits(space.design, batch, rows, options, P, fs, fp)
+    P, fs, fp = tables.member_tables(space.design, batch, rows, options)
+    tables.law_limits(space.design, batch, rows, options, P, fs, fp)
     vectorised = time.perf_counter() - start
     start = time.perf_counter()
     for row in values:
@@ -73,7 +75,7 @@ def main():
     parser.add_argument("--n", type=int, default=1_000_000, help="designs (default 1,000,000)")
     parser.add_argument("--space", default=str(ROOT / "data" / "spaces" / "paper-lambdas.toml"))
     parser.add_argument("--t-end", type=float, default=0.15, help="crash duration [s]")
-    parser.add_argument("--chunk", type=int, default=None, help="designs per chunk (default: lms.sweep.default_chunk)")
+    parser.add_argument("--chunk", type=int, default=None, help="designs per chunk (default: lms.studies.sweep.evaluation.default_chunk)")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="Dask workers (one thread each)")
     parser.add_argument("--no-dask", action="store_true", help="local run only")
     parser.add_argument("--no-check", action="store_true", help="skip the bit-for-bit comparison")
@@ -119,7 +121,7 @@ def main():
             Client(cluster) as client:
         client.run(_warm, args.space, args.t_end)
         print(f"LocalCluster of {args.workers} workers started and warmed in {time.perf_counter() - start:.1f} s "
-              f"({sweep._threads_per_task(client)} numba thread(s) per task)", flush=True)
+              f"({sweep.evaluation.threads_per_task(client)} numba thread(s) per task)", flush=True)
         remote = sweep.run_sweep(space, folder / "dask.parquet", args.n, chunk=args.chunk, scheduler=client,
                                  progress=True)
     ratio = remote.elapsed_s / local.elapsed_s

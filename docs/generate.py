@@ -124,7 +124,7 @@ def _label(row):
 
 
 def _table(header, rows, align=None):
-    from lms.report import markdown_table  # one writer of tables: bars in cells escaped
+    from lms.views.report import markdown_table  # one writer of tables: bars in cells escaped
 
     return markdown_table(header, rows, align) + "\n"
 
@@ -342,7 +342,7 @@ def laws_figure(path):
     Left: the front frame under the three unloading laws (bottoming elastic); right: the radiator,
     crushed far beyond its length, under the bottoming laws (rigid unloading), the solid stack's
     steep line clipped at the top of the axes. Each run at the step its laws allow
-    (`lms.simulate.at_its_step`).
+    (`lms.model.simulate.at_its_step`).
     """
     import matplotlib
 
@@ -350,8 +350,8 @@ def laws_figure(path):
     from matplotlib.figure import Figure
 
     import lms
-    from lms import palette
-    from lms.simulate import at_its_step
+    from lms.views import palette
+    from lms.model.simulate import at_its_step
 
     design = lms.load_dataset().design("normal")
     fig = Figure(figsize=(10, 5.0), layout="constrained")
@@ -451,11 +451,11 @@ def predictions(results):
 
 
 def prediction_steps(results):
-    """`lms.fit.prediction_steps` of the pipeline's predictions (the predicted speeds only)."""
-    from lms import fit
+    """`lms.crashtests.predict.prediction_steps` of the pipeline's predictions (the predicted speeds only)."""
+    from lms.crashtests import predict
 
     table = predictions(results)
-    return fit.prediction_steps(table[table["kind"] == "prediction"])
+    return predict.prediction_steps(table[table["kind"] == "prediction"])
 
 
 def predictions_markdown(results, every_kmh=5):
@@ -644,11 +644,15 @@ API_EXCLUDED = {"cli": "documented by its own --help, printed on the command-lin
 
 
 def api_modules_missing():
-    """lms modules that have neither a page under ``docs/api`` in a group's toctree nor a stated exclusion."""
-    modules = sorted(p.stem for p in (ROOT / "lms").glob("*.py") if not p.stem.startswith("_"))
+    """lms modules (dotted, ``model.simulate``) that have neither a page under ``docs/api`` in a group's toctree
+    nor a stated exclusion (a subpackage's page is its ``__init__``'s)."""
+    modules = sorted(".".join(p.relative_to(ROOT / "lms").with_suffix("").parts).removesuffix(".__init__")
+                     for p in (ROOT / "lms").rglob("*.py")
+                     if "data" not in p.relative_to(ROOT / "lms").parts[:1] and p.name != "__init__.py"
+                     and not p.stem.startswith("_"))
     listed = set()
     for group in (DOCS / "api").glob("*.md"):
-        listed |= set(re.findall(r"^lms\.(\w+)$", group.read_text(encoding="utf-8"), re.M))
+        listed |= set(re.findall(r"^lms\.([\w.]+)$", group.read_text(encoding="utf-8"), re.M))
     return [m for m in modules if m not in API_EXCLUDED and not (m in listed and (DOCS / "api" / f"lms.{m}.rst").is_file())]
 
 

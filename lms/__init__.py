@@ -10,12 +10,12 @@ doi:10.1186/s40323-015-0020-1.
 >>> result = lms.simulate(design)  # default options: rigid unloading, elastic bottoming, Prandtl mounts
 >>> result.peak_body_decel_g  # doctest: +SKIP
 """
-from .dataset import PAPER_DATASET, Dataset, DatasetError, load_dataset
-from .design import BARRIER, Design, Mass, Member
-from .options import BOTTOMING, TWO_WAY, UNLOADING, Options
-from .result import ZONE_NAMES, CrashResult
-from .simulate import simulate, simulate_batch
-from .tuning import Tuning, tune
+from lms.model.dataset import PAPER_DATASET, Dataset, DatasetError, load_dataset
+from lms.model.design import BARRIER, Design, Mass, Member
+from lms.model.options import BOTTOMING, TWO_WAY, UNLOADING, Options
+from lms.model.result import ZONE_NAMES, CrashResult
+from lms.model.simulate import simulate, simulate_batch
+from lms.model.tuning import Tuning, tune
 
 __all__ = [
     "BARRIER", "BOTTOMING", "PAPER_DATASET", "TWO_WAY", "UNLOADING", "ZONE_NAMES", "CrashResult", "Dataset",

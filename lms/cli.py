@@ -19,11 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from . import design as _design
+from lms.model import design as _design
 from . import jsonout
-from .dataset import COLUMNS, PAPER_DATASET, ProblemsError, load_dataset
+from lms.model.dataset import COLUMNS, PAPER_DATASET, ProblemsError, load_dataset
 from .files import output_problem, write_atomic
-from .options import BOTTOMING, MAX_STEPS, TWO_WAY, UNLOADING, Options, steps_problem
+from lms.model.options import BOTTOMING, MAX_STEPS, TWO_WAY, UNLOADING, Options, steps_problem
 
 
 SEARCH_OBJECTIVE = """objective J (lower is better), in three tiers:
@@ -38,8 +38,8 @@ goals: peak body deceleration <= the dataset's limit (32 g); front-structure sha
 each violation is measured past its limit, over the limit, and counts at most 100."""
 
 
-# lms.fit's objective and default budget, told here so that `lms --help` needs neither pandas nor scipy
-# (a test holds them equal to lms.fit's)
+# lms.crashtests.fit's objective and default budget, told here so that `lms --help` needs neither pandas nor scipy
+# (a test holds them equal to lms.crashtests.fit's)
 FIT_OBJECTIVE = """objective J (lower is better), over the window of evaluation (0 to --t-end):
   e_body, e_engine = RMS(simulated - measured) / max|measured| of the CFC 60 decelerations
         (body: mean of the rear-seat crossmembers X, or the --pulse file; engine: top of engine X)
@@ -65,7 +65,7 @@ fitted: the members' lambda (as shares summing to 1), gamma, the crush lengths a
   unloading elastic unless --unloading says otherwise.
   The fit before physical bounds: --topology paper --bounds legacy --objective pulses
   --unloading rigid"""
-# lms.fit's POPSIZE and MAXITER (a test holds them equal), here so that the parser does not import scipy
+# lms.crashtests.fit's POPSIZE and MAXITER (a test holds them equal), here so that the parser does not import scipy
 FIT_POPSIZE = 6
 FIT_MAXITER = 350
 
@@ -168,7 +168,7 @@ SWEEP_NUMBERS = {
     "seed": ("--seed", int, _integer_at_least(0), ""),
     "chunk": ("--chunk", int, _integer_at_least(1), ""),
 }
-# A run larger than this would need gigabytes or hours (lms.options.MAX_STEPS steps, this many history rows):
+# A run larger than this would need gigabytes or hours (lms.model.options.MAX_STEPS steps, this many history rows):
 # refused up front, naming the options.
 MAX_HISTORY_ROWS = 2_000_000
 
@@ -386,7 +386,7 @@ def _check_step(design, options, automatic=None, given=(), history=True):
     `given`: those options (--gamma, --v0), named among the remedies too; `history`: False for a
     command that keeps no history and has no --dt (lms search), whose step is its laws'.
     """
-    from .simulate import step_limits, stiffest_member
+    from lms.model.simulate import step_limits, stiffest_member
 
     remedies = {"unloading='paper-sign'": f"a larger --sign-velocity than {options.sign_velocity_mps:g} m/s",
                 "bottoming='stack'": f"a softer --stack-stiffness than {options.stack_stiffness_npm:g} N/m",
@@ -433,7 +433,7 @@ def _finite_history(history):
 
 
 def _run(args):
-    from .simulate import simulate
+    from lms.model.simulate import simulate
 
     _choice(args)
     _numbers(args, RUN_NUMBERS)
@@ -450,7 +450,7 @@ def _run(args):
     design = dataset.design(_mode(dataset, args.mode, args.dataset), gamma=args.gamma, v0_mps=args.v0)
     given = [flag for flag, value in (("--gamma", args.gamma), ("--v0", args.v0)) if value is not None]
     if args.dt is None:  # no step asked for: the largest the laws allow, the history as finely sampled
-        from .simulate import at_its_step
+        from lms.model.simulate import at_its_step
 
         options = at_its_step(design, options)
         automatic = f"dataset {args.dataset}, mode {args.mode}" + "".join(f", {flag}" for flag in given)
@@ -468,7 +468,7 @@ def _run(args):
     if args.history:
         _wrote(write_atomic(Path(args.history), lambda path: result.history.to_csv(path, index=False)))
     if args.rerun:
-        from . import timeline
+        from lms.views import timeline
 
         _wrote(timeline.save_recording(result, args.rerun))
     print(text)
@@ -476,8 +476,8 @@ def _run(args):
 
 
 def _search(args):
-    from .dataset import write_dataset
-    from .search import search_energy_indices, search_step
+    from lms.model.dataset import write_dataset
+    from lms.studies.search import search_energy_indices, search_step
 
     _choice(args)
     _numbers(args, SEARCH_NUMBERS)
@@ -532,7 +532,7 @@ def _search(args):
 
 
 def _sweep(args):
-    from .sweep import SchedulerError, load_space, run_sweep
+    from lms.studies.sweep import SchedulerError, load_space, run_sweep
 
     _numbers(args, SWEEP_NUMBERS)
     if args.n is None and args.sampler != "factorial":
@@ -580,15 +580,15 @@ def _member_list(text, option, known):
 
 
 def _fit(args):
-    from . import fit as _fitting
-    from .crashtest import read_nhtsa, read_pulse
-    from .dataset import COLUMNS
+    from lms.crashtests import fit as _fitting
+    from lms.crashtests.read import read_nhtsa, read_pulse
+    from lms.model.dataset import COLUMNS
 
     _choice(args)
     _numbers(args, FIT_NUMBERS)
     if args.objective not in ("whole", "pulses"):
         raise CliError(f"--objective = {args.objective}: expected one of whole, pulses")
-    # named by their options before any file is read (lms.fit would name its own argument, or the path alone)
+    # named by their options before any file is read (lms.crashtests.fit would name its own argument, or the path alone)
     if args.topology not in _fitting.TOPOLOGIES and not os.path.isdir(args.topology):
         raise CliError(f"--topology = {args.topology!r}: expected one of {', '.join(_fitting.TOPOLOGIES)} or a dataset "
                        "folder")
@@ -641,7 +641,10 @@ def _fit(args):
     summary = found.summary()
     text = jsonout.dumps(summary)  # refuses non-finite numbers before anything is written
     if args.out:
-        for path in _fitting.write_fit(args.out, found):
+        from lms.views import plots
+
+        overlay = plots.fit_overlays(found.comparison, title=f"NHTSA test {found.test_number}: measured and fitted pulses")
+        for path in _fitting.write_fit(args.out, found, {"overlay.png": overlay}):
             _wrote(path)
         laws = f"--unloading {options.unloading} --bottoming {options.bottoming} --two-way {options.two_way}"
         _stage(f"run the fitted car: lms run --dataset {args.out} --mode fitted {laws}; at other speeds: "
@@ -693,10 +696,11 @@ def _speeds(text):
 def _predict(args):
     import json
 
-    from . import fit as _fitting
-    from . import plots
-    from .crashtest import KMH_PER_MPS
-    from .simulate import at_its_step
+    from lms.crashtests import fit as _fitting
+    from lms.crashtests import predict as _predicting
+    from lms.views import plots
+    from lms.crashtests.read import KMH_PER_MPS
+    from lms.model.simulate import at_its_step
 
     _numbers(args, PREDICT_NUMBERS)
     # every option is checked before the dataset is read and before any warning about it
@@ -724,7 +728,7 @@ def _predict(args):
     if args.bottoming is not None:
         options = dataclasses.replace(options, bottoming=args.bottoming)
     # each speed runs at its own largest stable step: the finest of them sizes the prediction, before any run
-    finest, speed = min((at_its_step(_fitting.at_speed(design, v / KMH_PER_MPS), options).dt_s, v) for v in speeds)
+    finest, speed = min((at_its_step(_predicting.at_speed(design, v / KMH_PER_MPS), options).dt_s, v) for v in speeds)
     too_long = steps_problem(dataclasses.replace(options, dt_s=finest))
     if too_long:
         given = f"--t-end = {options.t_end_s:g}" if args.t_end is not None else f"t_end_s = {options.t_end_s:g} of {record}"
@@ -733,8 +737,8 @@ def _predict(args):
         _stage(f"{args.dataset} has no fit.json: the fit's laws are assumed ({options.unloading} unloading, "
                f"{options.bottoming} bottoming, {options.two_way} mounts)")
     _stage(f"predicting {len(speeds)} speeds, {speeds[0]:g}-{speeds[-1]:g} km/h, of {args.dataset} ({mode})")
-    table = _fitting.predict(design, speeds, options)
-    steps = _fitting.prediction_steps(table)
+    table = _predicting.predict(design, speeds, options)
+    steps = _predicting.prediction_steps(table)
     if args.out:
         _wrote(write_atomic(args.out, lambda tmp: table.to_csv(tmp, index=False)))
     if args.figure:
@@ -742,7 +746,7 @@ def _predict(args):
         _wrote(write_atomic(args.figure, lambda tmp: figure.savefig(tmp, format="png", dpi=120)))
     if args.json:
         print(jsonout.dumps({"dataset": args.dataset, "mode": mode, "options": options.to_dict(),
-                             "predictions": _fitting.records(table), "steps": steps}))
+                             "predictions": _predicting.records(table), "steps": steps}))
         return 0
     columns = ["speed_kmh", "peak_g", "peak_time_ms", "delta_v_mps", "dynamic_crush_m", "rebound_mps", "car_rebound_mps",
                "restitution", "separation_crush_m", "max_crush_ratio", "most_crushed"]
@@ -779,7 +783,7 @@ def fit_table(found):
               f"  {'member':<20}{'lambda':>8}{'L [m]':>8}{'p':>7}{'F_s [kN]':>10}{'|d|max/L':>10}{'absorbed':>10}"
               f"{'returned':>10}"]
     tuning = found.result.tuning
-    from .fit import energy_returned
+    from lms.crashtests.fit import energy_returned
 
     returned = energy_returned(found.result)
     absorbed = found.result.members["energy_fraction"]
@@ -823,7 +827,7 @@ def fit_table(found):
 
 
 def _view(args):
-    from . import timeline
+    from lms.views import timeline
 
     return timeline.view(args.recording, web=args.web, bind=args.bind, port=args.port, web_port=args.web_port)
 

@@ -1,6 +1,6 @@
 """Independent integrations of the same model, to cross-check the compiled kernel.
 
-They share nothing with `lms.kernel` but the tuned parameters: the member laws are written again
+They share nothing with `lms.model.kernel` but the tuned parameters: the member laws are written again
 here, vectorized with numpy over members and runs, and integrated by other schemes.
 
 - `simulate_fixed_step` — classical fourth-order Runge-Kutta at a small fixed step, every run of a
@@ -18,8 +18,8 @@ import numpy as np
 import pandas as pd
 from scipy.integrate import solve_ivp
 
-from .options import Options
-from .tuning import tune
+from lms.model.options import Options
+from lms.model.tuning import tune
 
 G = 9.80665  # standard gravity [m/s^2]
 

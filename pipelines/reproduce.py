@@ -50,7 +50,7 @@ ANSI = re.compile(r"\x1b\[[0-9;]*m")
 
 def runs(options):
     """The notebook runs of the pipeline: (name, notebook, parameters, kind)."""
-    from lms.fit import FIT_OPTIONS as fit_laws
+    from lms.crashtests.fit import FIT_OPTIONS as fit_laws
 
     common = {"unloading": options.unloading, "bottoming": options.bottoming, "two_way": options.two_way,
               "t_end_s": options.t_end_s, "dt_s": options.dt_s}
@@ -64,7 +64,7 @@ def runs(options):
                                   "options": {"unloading": options.unloading, "bottoming": options.bottoming,
                                               "two_way": options.two_way, "t_end_s": options.t_end_s}}),
         # the fit at `lms fit`'s default budget (about a minute): the report's numbers are `lms fit --json`'s
-        # the fit's own laws (lms.fit.FIT_OPTIONS, as `lms fit`), the study's crash duration
+        # the fit's own laws (lms.crashtests.fit.FIT_OPTIONS, as `lms fit`), the study's crash duration
         ("crash-test", "crash-test.ipynb", {"unloading": fit_laws.unloading, "bottoming": fit_laws.bottoming,
                                             "two_way": fit_laws.two_way, "t_end_s": options.t_end_s,
                                             "popsize": CRASH_TEST_BUDGET["popsize"],
@@ -80,7 +80,7 @@ def lambda_sensitivity(options):
 
     The space's step rule becomes "finest", so that a coarse --dt still runs every design.
     """
-    from lms import sensitivity, sweep
+    from lms.studies import sensitivity, sweep
 
     space = sweep.load_space(SPACES / "paper-lambdas.toml").with_options(
         unloading=options.unloading, bottoming=options.bottoming, two_way=options.two_way,
@@ -201,7 +201,8 @@ def build(out, options, log=print, steps=None, argv=None):
     recorded in the manifest.
     """
     import lms
-    from lms import claims, report, study
+    from lms.studies import claims, study
+    from lms.views import report
 
     out = Path(out).resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -240,7 +241,7 @@ def build(out, options, log=print, steps=None, argv=None):
         lambda_space, lambda_sobol = lambda_sensitivity(options)
         lambda_sobol.indices.to_csv(staging / "tables" / "sensitivity-lambdas.csv", index=False)
         lambda_sobol.convergence.to_csv(staging / "tables" / "sensitivity-lambdas-convergence.csv", index=False)
-        from lms import sweep_plots
+        from lms.views import sweep_plots
 
         (staging / "figures" / "report").mkdir()
         outputs = [o for o, _ in report.LAMBDA_OUTPUTS]
@@ -250,7 +251,7 @@ def build(out, options, log=print, steps=None, argv=None):
             staging / "figures" / "report" / "lambda_sobol_convergence.png", dpi=110)
         figures = {caption: f"figures/{path}" for caption, path in FIGURE_CAPTIONS.items()
                    if (staging / "figures" / path).is_file()}
-        from lms import timeline
+        from lms.views import timeline
 
         (staging / "recordings").mkdir(exist_ok=True)  # a notebook may have put its recording there
         for mode, result in results.items():

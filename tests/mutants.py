@@ -3,7 +3,7 @@
 Two kinds. `MUTANTS` break the set-up of a law at run time (a pytest plugin, loaded with
 ``-p mutants`` and the bug named in ``LMS_MUTANT``): a wrong column of the member table, a wrong
 option code. `SOURCE_MUTANTS` break the compiled law code itself: each is a one-line edit of
-``lms/kernel.py`` that tests/test_mutations.py applies to a copy of the package. Each is what a
+``lms/model/kernel.py`` that tests/test_mutations.py applies to a copy of the package. Each is what a
 plausible slip would do; the suite is proven only if each of them makes a test fail.
 """
 import os
@@ -15,9 +15,9 @@ def _scale_column(column, factor, one_way_only=True):
     def patch():
         import importlib
 
-        from lms import kernel
+        from lms.model import kernel
 
-        simulate = importlib.import_module("lms.simulate")  # the module, not lms.simulate the function
+        simulate = importlib.import_module("lms.model.simulate")  # the module, not lms.model.simulate the function
         table = simulate.member_table
 
         def broken(design, options, tuning=None):
@@ -32,20 +32,20 @@ def _scale_column(column, factor, one_way_only=True):
 
 def _code(table, name, other):
     def patch():
-        from lms import kernel
+        from lms.model import kernel
 
         getattr(kernel, table)[name] = getattr(kernel, other)
     return patch
 
 
 def _beyond_column():
-    from lms import layout
+    from lms.model import layout
 
     layout.WORK_BEYOND_END = layout.WORK_END
 
 
 def _column(name):
-    from lms import kernel
+    from lms.model import kernel
 
     return getattr(kernel, name)
 
@@ -67,7 +67,7 @@ def pytest_configure(config):
         MUTANTS[name]()
 
 
-# (what, the line as written in lms/kernel.py, the slip)
+# (what, the line as written in lms/model/kernel.py, the slip)
 SOURCE_MUTANTS = {
     "unloading_beyond_L_with_k": ("        ku = p[K] if dmax <= p[L] else p[KUB]", "        ku = p[K]"),
     "prandtl_tension_bound_from_zt": ("        lo = zc - d", "        lo = zt - d"),

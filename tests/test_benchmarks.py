@@ -43,7 +43,7 @@ def test_kernel_speed_prints_its_ratios_against_the_baseline(tmp_path):
     baseline_peak, kernel_peak = float(found[2]), float(found[3])
     assert int(found[1]) > 0 and 25.0 < kernel_peak < 35.0
     assert abs(baseline_peak - kernel_peak) <= 1e-3 * kernel_peak
-    for line in ("lms.simulate, summary only", "lms.simulate, history frame read", "lms.simulate_batch of 8"):
+    for line in ("lms.model.simulate, summary only", "lms.model.simulate, history frame read", "lms.simulate_batch of 8"):
         assert line in out and "(target" in out.split(line)[1].splitlines()[0]
     found = _record(tmp_path / "k.json", "kernel_speed", "single_ratio", "history_ratio", "batch_ratio", "baseline_ms")
     assert found["kernel_peak_g"] == pytest.approx(kernel_peak, abs=1e-3) and found["batch_designs"] == 8
@@ -66,7 +66,7 @@ def test_lanes_ab_compares_two_builds_bit_for_bit(tmp_path):
     assert (found["lanes_a"], found["lanes_b"], found["designs"]) == (16, 32, 40)
     # build A from another version of the file: here one that asks LLVM for no wide vectors
     other = tmp_path / "lanes_narrow.py"
-    source = (ROOT / "lms" / "lanes.py").read_text()
+    source = (ROOT / "lms" / "model" / "lanes.py").read_text()
     narrow = source.replace("_wide_vectors()\n", "pass\n")
     assert narrow != source  # the other version differs (the A/B below compares two builds, not one twice)
     other.write_text(narrow)
@@ -77,12 +77,12 @@ def test_lanes_ab_compares_two_builds_bit_for_bit(tmp_path):
 
 def test_kernel_ab_compares_two_single_run_kernels_bit_for_bit(tmp_path):
     other = tmp_path / "kernel_signed.py"  # another version of the file: signed mass indices
-    source = (ROOT / "lms" / "kernel.py").read_text()
+    source = (ROOT / "lms" / "model" / "kernel.py").read_text()
     signed = source.replace("np.empty(n_members, np.uint64)", "np.empty(n_members, np.int64)")
     assert signed != source  # the other version differs
     other.write_text(signed)
     out = _run("benchmarks/kernel_ab.py", "--source-a", str(other), "--rounds", "2", "--json", str(tmp_path / "a.json"))
-    assert f"A (from {other})" in out and "B (lms/kernel.py)" in out and "(outputs equal bit for bit)" in out
+    assert f"A (from {other})" in out and "B (lms/model/kernel.py)" in out and "(outputs equal bit for bit)" in out
     found = _record(tmp_path / "a.json", "kernel_ab", "a_ns_per_step", "b_ns_per_step", "a_over_b")
     assert found["source_a"] == str(other) and found["rounds"] == 2
 

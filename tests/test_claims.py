@@ -7,8 +7,8 @@ import pandas as pd
 import pytest
 
 import lms
-from lms import claims, study
-from lms.options import TWO_WAY
+from lms.studies import claims, study
+from lms.model.options import TWO_WAY
 
 
 @pytest.fixture(scope="module")
@@ -150,7 +150,7 @@ def test_sensitivity_covers_step_and_gamma(dataset):
 
 
 def test_report_names_the_responsible_ambiguity(dataset, paper_claims, variant):
-    from lms import report
+    from lms.views import report
 
     options = lms.Options()
     evaluation = variant.evaluations[(options.unloading, options.bottoming, options.two_way)]

@@ -15,7 +15,7 @@ import pytest
 import lms
 from lms.cli import main
 from lms.jsonout import rounded
-from lms.simulate import largest_step
+from lms.model.simulate import largest_step
 
 MEMBERS = ["torque_box", "front_frame", "drive_line", "sheet_metal", "firewall", "radiator",
            "engine_mount", "transmission_mount"]
@@ -182,7 +182,7 @@ def test_bad_search_option_is_named(capsys, args, text):
 def _no_simulation(monkeypatch):
     def boom(*args, **kwargs):
         raise AssertionError("simulated although an output path is bad")
-    monkeypatch.setattr(sys.modules["lms.simulate"], "simulate", boom)
+    monkeypatch.setattr(sys.modules["lms.model.simulate"], "simulate", boom)
 
 
 @pytest.mark.parametrize("option", ["--history", "--rerun"])
@@ -211,7 +211,7 @@ def test_bad_output_path_is_refused_before_simulating(tmp_path, capsys, monkeypa
 def test_search_out_onto_a_file_is_refused(tmp_path, capsys, monkeypatch):
     earlier = tmp_path / "dataset"
     earlier.write_text("not a folder")
-    monkeypatch.setattr(sys.modules["lms.search"], "search_energy_indices",
+    monkeypatch.setattr(sys.modules["lms.studies.search"], "search_energy_indices",
                         lambda *a, **k: pytest.fail("searched although --out is bad"))
     assert main(["search", "--mode", "normal", "--out", str(earlier)]) == 2
     assert f"--out = {earlier}: expected a folder, not an existing file" in capsys.readouterr().err
@@ -317,7 +317,7 @@ def test_table_reads_right(capsys):
 
 
 def test_negative_zero_prints_as_zero():
-    from lms.result import _fixed
+    from lms.model.result import _fixed
 
     assert _fixed(-1e-9, "8.4f") == "  0.0000" and _fixed(-0.0, ".2f") == "0.00" and _fixed(-0.5, ".1f") == "-0.5"
 

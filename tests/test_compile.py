@@ -1,7 +1,7 @@
 """How the kernels are built: what LLVM inlines into their step loops, and what compiles once.
 
 The choices are the README's (Speed, First run): the member laws are inlined into the step loops by
-LLVM (`lms.kernel.inline_into_callers`), not by numba; each kernel function compiles one
+LLVM (`lms.model.kernel.inline_into_callers`), not by numba; each kernel function compiles one
 specialisation; what only compiled code calls gets no Python entry point (`compiled_only`), so no
 Python code may call it. The kernels are built here from their sources with numba's disk cache off
 (as benchmarks/kernel_ab.py and benchmarks/lanes_ab.py build them), so that their LLVM IR is at hand
@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 import lms
-from lms import kernel, lanes, layout
-from lms.simulate import _tables, member_table
+from lms.model import kernel, lanes, layout
+from lms.model.simulate import _tables, member_table
 
 pytestmark = pytest.mark.slow  # compiles the kernels again, with and without their attributes
 

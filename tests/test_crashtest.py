@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from lms.crashtest import NHTSA_10146, CrashTestError, read_isomme, read_nhtsa
+from lms.crashtests.read import NHTSA_10146, CrashTestError, read_isomme, read_nhtsa
 
 LOADED = [93, 94, 95, 99, 100]
 
@@ -286,7 +286,7 @@ def test_isomme_missing_path(tmp_path):
 
 def test_import_lms_stays_light():
     # the heavy readers load only when called
-    code = ("import sys, lms, lms.crashtest, lms.pulse, lms.rating; "
+    code = ("import sys, lms, lms.crashtests.read, lms.crashtests.pulse, lms.crashtests.rating; "
             "print(sorted(m for m in ('pyisomme', 'objective_rating_metrics', 'crashmetrics', 'dtwalign') "
             "if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
@@ -296,7 +296,7 @@ def test_import_lms_stays_light():
 def test_the_readme_example_runs_as_written(capsys):
     # the README's crash-test example, executed as a user would paste it
     text = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
-    start = text.index("```python\nimport pandas as pd\nimport lms\nfrom lms.crashtest")
+    start = text.index("```python\nimport pandas as pd\nimport lms\nfrom lms.crashtests.read")
     code = text[start + len("```python\n"):text.index("```", start + 10)]
     exec(compile(code, "README.md", "exec"), {})
     printed = capsys.readouterr().out

@@ -233,7 +233,7 @@ def test_empty_file_is_named(dataset_copy):
 
 
 def test_claims_file_encodings(tmp_path, dataset):
-    from lms import claims
+    from lms.studies import claims
 
     design = dataset.design("normal")
     data = claims.CLAIMS_FILE.read_bytes()
@@ -253,7 +253,7 @@ def test_claims_file_encodings(tmp_path, dataset):
 
 
 def test_write_design_writes_every_table_of_one_design(dataset, tmp_path):
-    from lms.dataset import write_design
+    from lms.model.dataset import write_design
 
     design = dataset.design("reversed").with_member("radiator", crush_length_m=0.3771234567891234, energy_index=0.2)
     write_design(tmp_path / "one", design)

@@ -128,19 +128,19 @@ def test_every_module_has_an_api_page(generate):
 def test_the_site_has_its_pages(site, generate):
     for page in ("index.html", "getting-started.html", "guide/model.html", "guide/variants.html",
                  "guide/crash-tests.html", "guide/predictions.html", "guide/cli.html", "gallery/index.html",
-                 "api/index.html", "api/lms.simulate.html", "performance.html", "references.html"):
+                 "api/index.html", "api/lms.model.simulate.html", "performance.html", "references.html"):
         assert (site / page).is_file(), page
     for name in generate.NOTEBOOKS:
         assert (site / "gallery" / f"{name}.html").is_file(), name
-    api = (site / "api" / "lms.simulate.html").read_text(encoding="utf-8")
-    assert 'id="lms.simulate.simulate"' in api and 'id="lms.simulate.simulate_batch"' in api
+    api = (site / "api" / "lms.model.simulate.html").read_text(encoding="utf-8")
+    assert 'id="lms.model.simulate.simulate"' in api and 'id="lms.model.simulate.simulate_batch"' in api
     # a Markdown table that did not parse (a bar in a cell) shows as a paragraph of bars
     raw = [str(p.relative_to(site)) for p in site.rglob("*.html") if "<p>| " in p.read_text(encoding="utf-8")]
     assert not raw, raw
 
 
 def test_a_bar_in_a_cell_is_escaped():
-    from lms.report import markdown_table
+    from lms.views.report import markdown_table
 
     table = markdown_table(["member", "|δ|max / L"], [["rail", "|x|"]])
     assert table.splitlines() == ["| member | \\|δ\\|max / L |", "|---|---|", "| rail | \\|x\\| |"]
@@ -225,19 +225,19 @@ def test_a_missing_docstring_or_a_broken_reference_fails_the_build(tmp_path, res
                         ignore=shutil.ignore_patterns("__pycache__", "_build", "_generated", "*.ipynb", "*.rrd"))
     for name in ("README.md", "pyproject.toml"):
         shutil.copy(ROOT / name, tmp_path / name)
-    tuning = tmp_path / "lms" / "tuning.py"
+    tuning = tmp_path / "lms" / "model" / "tuning.py"
     tuning.write_text(_docstring_removed(tuning.read_text(encoding="utf-8"), "tune"), encoding="utf-8")
     page = tmp_path / "docs" / "guide" / "model.md"
     text = page.read_text(encoding="utf-8")
-    assert "{py:func}`lms.tuning.tune`" in text
-    page.write_text(text.replace("{py:func}`lms.tuning.tune`", "{py:func}`lms.tuning.tune_nothing`", 1)
+    assert "{py:func}`lms.model.tuning.tune`" in text
+    page.write_text(text.replace("{py:func}`lms.model.tuning.tune`", "{py:func}`lms.model.tuning.tune_nothing`", 1)
                     + "\nSee [a page that is not there](nowhere.md).\n", encoding="utf-8")
     done = subprocess.run([*SPHINX, "--keep-going", "docs", "out"], cwd=tmp_path, capture_output=True, text=True,
                           timeout=1800, env={**os.environ, "LMS_RESULTS": str(results)})
     log = done.stdout + done.stderr
     assert done.returncode != 0, log[-3000:]
-    assert re.search(r"docstring for 'lms\.tuning\.tune':\s+GL08", log), log[-3000:]
-    assert "lms.tuning.tune_nothing" in log and "reference target not found" in log, log[-3000:]
+    assert re.search(r"docstring for 'lms\.model\.tuning\.tune':\s+GL08", log), log[-3000:]
+    assert "lms.model.tuning.tune_nothing" in log and "reference target not found" in log, log[-3000:]
     assert "nowhere" in log, log[-3000:]
 
 
@@ -246,7 +246,7 @@ def test_a_missing_docstring_or_a_broken_reference_fails_the_build(tmp_path, res
 @pytest.mark.slow
 @pytest.mark.browser
 def test_the_site_in_chromium(site, tmp_path, generate):
-    from lms import browser
+    from lms.views import browser
 
     try:
         browser.ensure_chromium()

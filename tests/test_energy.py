@@ -16,8 +16,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import lms
-from lms.options import TWO_WAY
-from lms.simulate import largest_step
+from lms.model.options import TWO_WAY
+from lms.model.simulate import largest_step
 
 COMBOS = list(itertools.product(lms.UNLOADING, lms.BOTTOMING, TWO_WAY))
 # The kernel books each step's work exactly on linear branches (see
@@ -56,8 +56,8 @@ def shadow(result):
 
 def member_kinks(result, j):
     """Running sum [J] over one member's steps that switch branch of s dd^2 / 2 (see `kinks`)."""
-    from lms import kernel
-    from lms.simulate import member_table
+    from lms.model import kernel
+    from lms.model.tables import member_table
 
     h = result.history
     P = member_table(result.design, result.options)
@@ -92,9 +92,9 @@ def stack_jumps(result):
     member's force just inside it with the largest deformation and rate of the step (0 under rigid
     unloading once yielded; F_S = F_B, no jump, under elastic unloading).
     """
-    from lms import kernel
-    from lms.layout import UNLOADING_CODES
-    from lms.simulate import member_table
+    from lms.model import kernel
+    from lms.model.layout import UNLOADING_CODES
+    from lms.model.tables import member_table
 
     h = result.history
     P = member_table(result.design, result.options)
@@ -124,8 +124,8 @@ def jumps(result, member_id):
     The jump of a step is the part of its force change that the member's steepest slope cannot
     explain: max(0, |df| - s |dd|).
     """
-    from lms import kernel
-    from lms.simulate import member_table
+    from lms.model import kernel
+    from lms.model.tables import member_table
 
     h = result.history
     j = result.design.member_ids.index(member_id)
@@ -252,7 +252,7 @@ def test_batch_equals_single_runs(dataset):
 
 
 def test_history_keeping_batch_equals_single_runs(dataset):
-    from lms.simulate import simulate_batch_accelerations
+    from lms.model.simulate import simulate_batch_accelerations
 
     designs = [dataset.design("normal"), dataset.design("reversed").with_member("radiator", crush_length_m=0.4),
                dataset.design("normal", v0_mps=9.0).with_mass("engine", mass_kg=250.0)]

@@ -4,7 +4,7 @@ import pandas as pd
 import pytest
 
 import lms
-from lms.explorer import Explorer
+from lms.views.explorer import Explorer
 
 
 @pytest.fixture
@@ -123,7 +123,7 @@ def test_axes_are_drawn_once_per_set_of_limits(explorer):
 def test_one_title():
     import nbformat
 
-    from lms.explorer import Explorer
+    from lms.views.explorer import Explorer
 
     nb = nbformat.read(lms.PAPER_DATASET.parent.parent / "notebooks" / "explorer.ipynb", as_version=4)
     headings = [line for c in nb.cells if c.cell_type == "markdown" for line in c.source.splitlines()
@@ -141,9 +141,9 @@ def test_one_title():
 
 
 def test_a_crash_tests_body_pulse_overlays_the_deceleration_panel():
-    from lms.crashtest import NHTSA_10146, read_nhtsa
-    from lms.fit import filtered_decel
-    from lms.pulse import rear_seat_pulse
+    from lms.crashtests.read import NHTSA_10146, read_nhtsa
+    from lms.crashtests.pulse import filtered_decel
+    from lms.crashtests.pulse import rear_seat_pulse
 
     pulse = rear_seat_pulse(read_nhtsa(NHTSA_10146))
     plain, overlaid = Explorer(), Explorer(test=NHTSA_10146)

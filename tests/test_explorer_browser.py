@@ -2,7 +2,7 @@
 import pytest
 
 import lms
-from lms import browser
+from lms.views import browser
 
 pytestmark = [pytest.mark.slow, pytest.mark.browser]
 

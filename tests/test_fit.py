@@ -8,11 +8,13 @@ import pandas as pd
 import pytest
 
 import lms
-from lms import cli, fit
-from lms.crashtest import NHTSA_10146, CrashTestError, read_nhtsa
+from lms import cli
+from lms.crashtests import fit, predict, pulse
+from lms.views import plots
+from lms.crashtests.read import NHTSA_10146, CrashTestError, read_nhtsa
 from lms.jsonout import rounded
-from lms.pulse import STANDARD_GRAVITY, cfc_filter, pulse_metrics, rear_seat_pulse
-from lms.rating import iso18571
+from lms.crashtests.pulse import STANDARD_GRAVITY, cfc_filter, pulse_metrics, rear_seat_pulse
+from lms.crashtests.rating import iso18571
 
 T_END = 0.1  # a shortened crash: the measured pulse is over by 95 ms
 OPTIONS = lms.Options(t_end_s=T_END)
@@ -52,7 +54,7 @@ def test_the_design_re_simulated_gives_the_scores_and_metrics_it_reports(camry, 
     h = result.history
     t = h["t_s"].to_numpy()
     step = t[1] - t[0]
-    lead = int(round(fit.LEAD_S / step))
+    lead = int(round(pulse.LEAD_S / step))
     padded_t = np.concatenate([-step * np.arange(lead, 0, -1), t])
     measured = fit.measured_pulses(camry)
     assert measured["body"].equals(rear_seat_pulse(camry))
@@ -146,7 +148,8 @@ def test_only_the_members_asked_for_are_fitted(camry):
 
 
 def test_the_fitted_dataset_loads_and_runs_through_the_cli(fitted, tmp_path, capsys):
-    written = fit.write_fit(tmp_path / "fitted", fitted)
+    overlay = plots.fit_overlays(fitted.comparison)
+    written = fit.write_fit(tmp_path / "fitted", fitted, {"overlay.png": overlay})
     assert {p.name for p in written} >= {"masses.csv", "members.csv", "fit.json", "pulses.csv", "overlay.png"}
     assert lms.load_dataset(tmp_path / "fitted").design("fitted") == fitted.design
     assert cli.main(["run", "--dataset", str(tmp_path / "fitted"), "--mode", "fitted", "--t-end", str(T_END),
@@ -224,7 +227,7 @@ def test_the_cli_the_pipeline_and_the_notebook_state_the_fits_defaults():
             f"{w['rebound']:.1f} e_rebound)") in text and set(w) == {"body", "engine", "dynamic_crush", "rebound"}
     assert "J = 0.8 e_body + 0.2 e_engine" in text and fit.OBJECTIVES["pulses"] == {"body": 0.8, "engine": 0.2}
     assert f"{fit.CONSTRAINT_FLOOR:g} + {fit.PENALTY:g} * sum(violations)" in text
-    from lms import bounds
+    from lms.crashtests import bounds
 
     rows = {(b.parameter, b.applies_to): b for b in bounds.read_bounds("physical").rows}
     length, mount, p = rows[("crush_length_m", "crush")], rows[("crush_length_m", "mount")], rows[("p", "crush")]
@@ -319,36 +322,36 @@ def test_a_missing_test_folder_raises_the_readers_error(tmp_path):
 
 def test_predictions_keep_the_cars_forces_and_grow_with_speed(fitted):
     car = fitted.design
-    slow = fit.at_speed(car, 40 / 3.6)
+    slow = predict.at_speed(car, 40 / 3.6)
     np.testing.assert_allclose(lms.tune(slow).steady_force_n, lms.tune(car).steady_force_n, rtol=1e-12)
     table = fitted.predictions((64.0, 40.0, 48.0))
     assert list(table["speed_kmh"]) == [40.0, 48.0, 57.09, 64.0]  # with the test's own speed, sorted
     assert list(table["kind"]) == ["prediction", "prediction", "fit", "prediction"]
     assert table["v0_mps"].tolist() == pytest.approx([40 / 3.6, 48 / 3.6, 57.09 / 3.6, 64 / 3.6])
     assert np.all(np.diff(table["dynamic_crush_m"]) > 0)
-    again = fit.predict(slow, [40.0], fitted.comparison.options)
+    again = predict.predict(slow, [40.0], fitted.comparison.options)
     assert again["peak_g"].item() == table["peak_g"].iloc[0]
     at_test = table[table["kind"] == "fit"].iloc[0]  # the fitted run itself, at the test's speed
     assert at_test["peak_g"] == fitted.comparison.metrics["body"]["simulated"].peak_g
     assert at_test["dynamic_crush_m"] == fitted.comparison.metrics["body"]["simulated"].dynamic_crush_m
-    assert fit.records(table.assign(olc_g=np.nan))[0]["olc_g"] is None
+    assert predict.records(table.assign(olc_g=np.nan))[0]["olc_g"] is None
     with pytest.raises(ValueError, match="expected a finite speed"):
-        fit.at_speed(car, 0.0)
+        predict.at_speed(car, 0.0)
 
 
 def test_filtered_decel_of_a_batch_equals_each_record(fitted):
     p = fitted.comparison.pulses
     t = p["t_s"].to_numpy()
     a = np.stack([np.sin(t * 300.0), np.cos(t * 90.0) * 50.0])
-    both = fit.filtered_decel(t, a)
-    np.testing.assert_array_equal(both[0], fit.filtered_decel(t, a[0]))
-    np.testing.assert_array_equal(both[1], fit.filtered_decel(t, a[1]))
+    both = pulse.filtered_decel(t, a)
+    np.testing.assert_array_equal(both[0], pulse.filtered_decel(t, a[0]))
+    np.testing.assert_array_equal(both[1], pulse.filtered_decel(t, a[1]))
 
 
 def test_the_report_section_states_the_fit_its_scores_and_predictions(fitted):
-    from lms import report
+    from lms.views import report
 
-    summary = {**fitted.summary(), "predictions": fit.records(fitted.predictions())}
+    summary = {**fitted.summary(), "predictions": predict.records(fitted.predictions())}
     text = report.crash_test_section({"summary": summary, "figures": {"overlay": "figures/crash-test/fit_overlay.png"}})
     body = fitted.ratings["body"]
     assert "## Crash test: the LMS fitted to NHTSA test 10146" in text
@@ -364,7 +367,7 @@ def test_the_report_section_states_the_fit_its_scores_and_predictions(fitted):
 
 def test_limitations_are_drawn_from_the_numbers(fitted):
     summary = fitted.summary()
-    rows = fit.records(fitted.predictions())
+    rows = predict.records(fitted.predictions())
     fit_row = next(r for r in rows if r["kind"] == "fit")
     calm = dict(fit_row, kind="prediction", speed_kmh=30.0, v0_mps=30 / 3.6, max_crush_ratio=0.5,
                 beyond_length_energy_fraction=0.0)

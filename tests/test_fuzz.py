@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 import lms
-import lms.sweep
+import lms.studies.sweep
 from lms.cli import main
 
 FILES = ("masses.csv", "members.csv", "crush_properties.csv", "energy_indices.csv", "impact.csv", "criteria.csv")
@@ -295,7 +295,7 @@ def test_a_broken_space_file_is_refused_cleanly_or_swept(changes):
         assert earlier.read_text() == EARLIER
         if code == 0:
             assert stdout.startswith(f"wrote 2 designs in ") and err == "", (stdout, err)
-            frame = lms.sweep.read_sweep(out)
+            frame = lms.studies.sweep.read_sweep(out)
             assert frame["sample"].tolist() == [0, 1]
             return
         _clean_refusal(code, stdout, err, [path])
@@ -329,7 +329,7 @@ def _corrupt_file(folder, change):
 def test_a_broken_nhtsa_folder_is_refused_cleanly_before_the_fit_searches(changes):
     from unittest import mock
 
-    from lms.crashtest import NHTSA_10146, CrashTestError, read_nhtsa
+    from lms.crashtests.read import NHTSA_10146, CrashTestError, read_nhtsa
 
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -344,7 +344,7 @@ def test_a_broken_nhtsa_folder_is_refused_cleanly_before_the_fit_searches(change
         else:  # what it read is what the files say: finite samples on the header's time base
             assert np.isfinite(test.data.to_numpy()[~np.isnan(test.data.to_numpy())]).all()
         out = tmp / "fit"
-        with mock.patch("lms.fit.fit_test", _stopped_fit):
+        with mock.patch("lms.crashtests.fit.fit_test", _stopped_fit):
             code, stdout, err = _cli(["fit", "--test", str(folder), "--maxiter", "1", "--popsize", "1",
                                       "--out", str(out)])
         event(f"exit {code}")
@@ -368,7 +368,7 @@ isomme_change = st.one_of(
 @given(changes=st.lists(isomme_change, min_size=1, max_size=2))
 def test_a_broken_isomme_test_is_refused_naming_its_file_or_read_whole(changes):
     pytest.importorskip("pyisomme")
-    from lms.crashtest import CrashTestError, read_isomme
+    from lms.crashtests.read import CrashTestError, read_isomme
     from test_crashtest import synthetic_isomme
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -454,12 +454,12 @@ def _argv(base, chosen):
 def test_fit_options_are_refused_cleanly_before_the_search(chosen, pulse):
     from unittest import mock
 
-    from lms.crashtest import NHTSA_10146
+    from lms.crashtests.read import NHTSA_10146
 
     source = ["--pulse", str(NHTSA_10146 / "v10146.093")] if pulse else ["--test", str(NHTSA_10146)]
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "fit"
-        with mock.patch("lms.fit.fit_test", _stopped_fit):
+        with mock.patch("lms.crashtests.fit.fit_test", _stopped_fit):
             code, stdout, err = _cli(_argv(["fit", *source, "--out", str(out)], chosen))
         event(f"exit {code}")
         if code == "searched":
@@ -476,7 +476,7 @@ def test_fit_options_are_refused_cleanly_before_the_search(chosen, pulse):
 def test_accepted_fit_options_fit_to_the_end_beside_an_earlier_output(chosen, pulse):
     from unittest import mock
 
-    from lms.crashtest import NHTSA_10146
+    from lms.crashtests.read import NHTSA_10146
 
     # one generation of one: the options drawn are what is tried, not the search
     chosen = {**chosen, "--popsize": "1", "--maxiter": "1"}
@@ -484,7 +484,7 @@ def test_accepted_fit_options_fit_to_the_end_beside_an_earlier_output(chosen, pu
     with tempfile.TemporaryDirectory() as tmp:
         out, earlier = _earlier_output(tmp)
         argv = _argv(["fit", *source, "--json", "--out", str(out)], chosen)
-        with mock.patch("lms.fit.fit_test", _stopped_fit):
+        with mock.patch("lms.crashtests.fit.fit_test", _stopped_fit):
             accepted = _cli(argv)[0] == "searched"
         assume(accepted)  # the refused ones are the test above's
         code, stdout, err = _cli(argv)
@@ -532,7 +532,7 @@ def test_sweep_options_are_refused_cleanly_or_give_a_valid_result(chosen):
         code, stdout, err = _cli(_argv(["sweep", str(space), "--out", str(out), "--quiet"], chosen))
         event(f"exit {code}")
         if code == 0:
-            frame = lms.sweep.read_sweep(out)
+            frame = lms.studies.sweep.read_sweep(out)
             assert stdout.startswith(f"wrote {len(frame)} designs") and frame["sample"].tolist() == list(range(len(frame)))
             return
         if code == 2 and "--sampler" in err and "invalid choice" in err:  # argparse's own choices, in its words

@@ -12,9 +12,10 @@ import numpy as np
 import pytest
 
 import lms
-from lms import search, sweep, timeline
+from lms.studies import search, sweep
+from lms.views import timeline
 from lms.cli import main
-from lms.crashtest import NHTSA_10146, CrashTestError, read_isomme, read_nhtsa
+from lms.crashtests.read import NHTSA_10146, CrashTestError, read_isomme, read_nhtsa
 
 ROOT = Path(__file__).resolve().parent.parent
 DATASET = ROOT / "data" / "ofochebe2015"
@@ -120,7 +121,7 @@ def no_prediction(monkeypatch):
     """A prediction that starts fails the test: an option is refused before the first run."""
     def refuse(*args, **kwargs):
         raise AssertionError("a prediction started")
-    from lms import fit
+    from lms.crashtests import fit
 
     monkeypatch.setattr(fit, "predict", refuse)
 
@@ -429,7 +430,7 @@ def test_the_ratings_dtw_is_loaded_from_numbas_cache_in_a_second_process():
     pytest.importorskip("dtwalign")
     code = textwrap.dedent("""
         import importlib, numpy as np
-        from lms.rating import iso18571
+        from lms.crashtests.rating import iso18571
         t = np.linspace(0, 0.1, 1001)
         iso18571(t, np.sin(30 * t), np.sin(31 * t))
         dtw = importlib.import_module("dtwalign.dtw")

@@ -1,6 +1,6 @@
-"""The batch integrator (`lms.lanes`) equals the single run (`lms.kernel.run_single`) bit for bit.
+"""The batch integrator (`lms.model.lanes`) equals the single run (`lms.model.kernel.run_single`) bit for bit.
 
-On the raw arrays of both: across blocks of `lms.lanes.LANES` designs (full blocks and a partial
+On the raw arrays of both: across blocks of `lms.model.lanes.LANES` designs (full blocks and a partial
 one, whose empty lanes are filled with copies), in every option, with a design that fails in the
 middle of a block, and with the accelerations a history-keeping batch keeps.
 """
@@ -13,9 +13,10 @@ import numpy as np
 import pytest
 
 import lms
-from lms import kernel, lanes, layout
-from lms.options import TWO_WAY
-from lms.simulate import _tables, largest_step, member_table
+from lms.model import kernel, lanes, layout
+from lms.model.options import TWO_WAY
+from lms.model.simulate import _tables, largest_step
+from lms.model.tables import member_table
 
 COMBOS = list(itertools.product(lms.UNLOADING, lms.BOTTOMING, TWO_WAY))
 N_DESIGNS = 2 * lanes.LANES + 3
@@ -133,7 +134,7 @@ def test_a_design_failing_mid_block_stops_alone():
 
 
 def test_no_kept_mass_still_gives_an_empty_history():
-    from lms.simulate import run_arrays
+    from lms.model.simulate import run_arrays
 
     designs = random_designs(3, 2)
     options = lms.Options(t_end_s=0.01)
@@ -165,7 +166,7 @@ def test_failures_of_a_finite_ledger_and_of_a_whole_block():
 
 @pytest.mark.parametrize("unloading,bottoming", [("paper-sign", "elastic"), ("elastic", "stack"), ("rigid", "stiff")])
 def test_a_batch_flags_the_designs_a_single_run_refuses(unloading, bottoming):
-    from lms.simulate import check_step, step_limits
+    from lms.model.simulate import check_step, step_limits
 
     options = lms.Options(unloading=unloading, bottoming=bottoming, t_end_s=0.002, stack_stiffness_npm=1e8)
     designs = random_designs(5, 12)
@@ -183,7 +184,7 @@ def test_a_batch_flags_the_designs_a_single_run_refuses(unloading, bottoming):
 
 
 def test_kept_accelerations_must_name_moving_masses():
-    from lms.simulate import run_arrays
+    from lms.model.simulate import run_arrays
 
     options = lms.Options(t_end_s=0.002)
     designs = random_designs(5, 3)

@@ -334,7 +334,7 @@ def two_way_case():
     return one_mass(m, v0, [a, b]), fa, ka, kb, 0.001 * 5.0
 
 
-@pytest.mark.parametrize("two_way", lms.options.TWO_WAY)
+@pytest.mark.parametrize("two_way", lms.model.options.TWO_WAY)
 def test_two_way_member_compression_tension_cycle(two_way):
     # Prandtl: A is elastic-plastic (slope k_A, yield +-F_A), so with B it is a dry-friction
     # oscillator whose turning points follow from the energy balance of each half cycle:

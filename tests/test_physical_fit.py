@@ -13,11 +13,12 @@ import pandas as pd
 import pytest
 
 import lms
-from lms import bounds, cli, fit
-from lms.crashtest import NHTSA_10146, NHTSA_2320, read_nhtsa, read_pulse
-from lms.dataset import ProblemsError
-from lms.pulse import integrate, pulse_metrics, separation_index
-from lms.simulate import simulate_batch_accelerations, simulate_batch_fields
+from lms.crashtests import bounds, fit, predict
+from lms import cli
+from lms.crashtests.read import NHTSA_10146, NHTSA_2320, read_nhtsa, read_pulse
+from lms.model.dataset import ProblemsError
+from lms.crashtests.pulse import integrate, pulse_metrics, separation_index
+from lms.model.simulate import simulate_batch_accelerations, simulate_batch_fields
 
 PULSE = NHTSA_2320 / "v02320tsv.078"
 
@@ -181,9 +182,9 @@ def test_car_rebound_is_the_moving_masses_momentum_by_hand():
     history = pd.DataFrame({"v_body_mps": [5.0, -2.0], "v_engine_mps": [5.0, 1.0], "v_bumper_mps": [0.0, 0.0],
                             "barrier_force_N": [1e5, 0.0]})
     result = SimpleNamespace(history=history, design=SimpleNamespace(masses=masses))
-    assert fit.car_rebound(result) == (pytest.approx(1.25, rel=1e-15), True)
+    assert predict.car_rebound(result) == (pytest.approx(1.25, rel=1e-15), True)
     history.loc[1, "barrier_force_N"] = 10.0
-    assert fit.car_rebound(result)[1] is False
+    assert predict.car_rebound(result)[1] is False
 
 
 def test_an_elastic_car_leaves_with_its_momentum_while_its_body_vibrates():
@@ -201,7 +202,7 @@ def test_an_elastic_car_leaves_with_its_momentum_while_its_body_vibrates():
     free = h.index[h["barrier_force_N"] == 0.0]
     after = h.loc[free[free > h["barrier_force_N"].idxmax()]]
     com = -(100.0 * after["v_body_mps"] + 50.0 * after["v_engine_mps"]) / 150.0
-    rebound, left = fit.car_rebound(result)
+    rebound, left = predict.car_rebound(result)
     assert left and len(after) > 100
     assert com.max() - com.min() < 1e-9 * 10.0 and rebound == pytest.approx(com.iloc[-1], rel=1e-12)
     assert after["v_body_mps"].max() - after["v_body_mps"].min() > 0.1  # the body alone does not settle
@@ -230,7 +231,7 @@ def test_permanent_set_by_hand():
 def test_range_violations_by_hand(camry_reference):
     c, _ = camry_reference
     design = c.design
-    one = {f: np.array([[getattr(m, f) for m in design.members]], dtype=float) for f in lms.sweep.MEMBER_FIELDS}
+    one = {f: np.array([[getattr(m, f) for m in design.members]], dtype=float) for f in lms.model.tables.MEMBER_FIELDS}
     plastic = [m.id for m in design.members if not m.two_way]
     # the reference car keeps every check over 30-70 km/h
     over, failed, checks = fit.range_violations(design, one, np.array([design.gamma]), c.options, (30.0, 70.0),
@@ -249,12 +250,12 @@ def test_range_violations_by_hand(camry_reference):
     assert ratio < 0.95 and over[0, plastic.index("radiator")] == pytest.approx((0.95 - ratio) / 0.95, rel=1e-12)
     row = dict((ch[0], ch) for ch in checks)["crush_ratio_at_30_kmh_radiator"]
     assert row[1:] == (pytest.approx(ratio, rel=1e-12), 0.95, ">=")
-    # planted: at 150 km/h the members pass their lengths, as lms.search.member_violations says
+    # planted: at 150 km/h the members pass their lengths, as lms.studies.search.member_violations says
     over, _, _ = fit.range_violations(design, one, np.array([design.gamma]), c.options, (30.0, 150.0), plastic)
     v150 = 150.0 / 3.6
     summary, _, _ = simulate_batch_fields(dataclasses.replace(design, v0_mps=v150), one,
                                           np.array([design.gamma * (design.v0_mps / v150) ** 2]), (), c.options)
-    top = lms.search.member_violations(summary, design.member_ids, 1.0, 0.01)
+    top = lms.studies.search.member_violations(summary, design.member_ids, 1.0, 0.01)
     assert top.sum() > 0 and over[0, len(plastic):].tolist() == top[0].tolist()
 
 
@@ -287,16 +288,16 @@ def test_energy_returned_counts_every_swing(paper):
 def test_prediction_steps_by_hand():
     table = pd.DataFrame({"speed_kmh": [30.0, 31.0, 32.0], "peak_g": [20.0, 21.0, 25.0],
                           "dynamic_crush_m": [0.4, 0.41, 0.42], "restitution": [0.20, 0.19, 0.22]})
-    steps = fit.prediction_steps(table)
+    steps = predict.prediction_steps(table)
     assert steps["peak_relative"] == pytest.approx(4.0 / 21.0)
     assert steps["crush_relative"] == pytest.approx(0.01 / 0.40)  # over the smaller of the two
     assert steps["restitution"] == pytest.approx(0.03)
     assert steps["restitution_rise"] == pytest.approx(0.03)  # 0.19 -> 0.22
     assert not steps["smooth"]
     calm = table.assign(peak_g=[20.0, 20.5, 21.0], restitution=[0.20, 0.19, 0.185])
-    assert fit.prediction_steps(calm)["smooth"]
+    assert predict.prediction_steps(calm)["smooth"]
     # the body's own restitution is reported beside the car's, and not judged
-    body = fit.prediction_steps(calm.assign(body_restitution=[0.20, 0.30, 0.25]))
+    body = predict.prediction_steps(calm.assign(body_restitution=[0.20, 0.30, 0.25]))
     assert body["body_restitution"] == pytest.approx(0.10) and body["body_restitution_rise"] == pytest.approx(0.10)
     assert body["smooth"] and "body_restitution" not in steps
 
@@ -363,7 +364,7 @@ def test_predict_cli_reads_the_fits_laws_and_refuses_bad_speeds(tmp_path, capsys
     assert cli.main(["predict", "--dataset", str(folder), "--speeds", "40,50", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["options"]["unloading"] == "elastic" and out["options"]["t_end_s"] == 0.1
-    expected = fit.predict(found.design, [40.0, 50.0], found.comparison.options)
+    expected = predict.predict(found.design, [40.0, 50.0], found.comparison.options)
     assert [r["peak_g"] for r in out["predictions"]] == pytest.approx(expected["peak_g"].tolist(), rel=1e-11)
     assert set(out["steps"]) == {"peak_relative", "crush_relative", "restitution", "restitution_rise",
                                  "body_restitution", "body_restitution_rise", "smooth"}
@@ -397,7 +398,7 @@ def neon_fit():
 # issue's targets are held on the reference fits in data/fits, simulated again (the same numbers on any
 # CPU, to rounding), and what they miss is an expected failure, for the reason it gives.
 
-FITS = lms.dataset.DATA_DIR / "fits"
+FITS = lms.model.dataset.DATA_DIR / "fits"
 
 
 def _reference(name, test):
@@ -475,15 +476,15 @@ def test_the_neon_meets_every_target(neon_reference):
 def reference_predictions(camry_reference):
     c, _ = camry_reference
     low, high, step = fit.PREDICTION_RANGE_KMH
-    return fit.predict(c.design, np.arange(low, high + step / 2, step), c.options)
+    return predict.predict(c.design, np.arange(low, high + step / 2, step), c.options)
 
 
 def test_predictions_of_the_reference_camry_over_30_to_70_kmh(reference_predictions):
     table = reference_predictions
-    steps = fit.prediction_steps(table)
+    steps = predict.prediction_steps(table)
     assert len(table) == 41 and table["dynamic_crush_m"].is_monotonic_increasing
-    assert steps["crush_relative"] <= fit.SMOOTH["crush_relative"]
-    assert steps["restitution"] <= fit.SMOOTH["restitution"] and steps["peak_relative"] <= fit.SMOOTH["peak_relative"]
+    assert steps["crush_relative"] <= predict.SMOOTH["crush_relative"]
+    assert steps["restitution"] <= predict.SMOOTH["restitution"] and steps["peak_relative"] <= predict.SMOOTH["peak_relative"]
     assert table["restitution"].iloc[-1] < table["restitution"].iloc[0]  # falls with speed over the range
     assert (table["restitution"] < 0.4).all()  # the pulse-only fit returned 0.76 at 40 km/h
 
@@ -492,14 +493,14 @@ def test_predictions_of_the_reference_neon_are_smooth_by_the_issues_criterion(ne
     # held by the fit's range checks: every crush member past its peak at 30 km/h, none past its length at 70
     c, _ = neon_reference
     low, high, step = fit.PREDICTION_RANGE_KMH
-    steps = fit.prediction_steps(fit.predict(c.design, np.arange(low, high + step / 2, step), c.options))
+    steps = predict.prediction_steps(predict.predict(c.design, np.arange(low, high + step / 2, step), c.options))
     assert steps["smooth"], steps
 
 
 @pytest.mark.xfail(strict=True, reason="the Camry's restitution rises by 0.044 from 31 to 37 km/h (0.02 allowed): "
                                        "the undamped engine, subframe and body trade momentum as they release")
 def test_predictions_of_the_reference_camry_are_smooth_by_the_issues_criterion(reference_predictions):
-    assert fit.prediction_steps(reference_predictions)["smooth"]
+    assert predict.prediction_steps(reference_predictions)["smooth"]
 
 
 def test_the_reference_fits_keep_their_load_paths_over_the_range(camry_reference, neon_reference):

@@ -10,7 +10,8 @@ from matplotlib.patches import Rectangle
 from matplotlib.text import Text
 
 import lms
-from lms import palette, plots, study
+from lms.views import palette, plots
+from lms.studies import study
 
 # Machado, Oliveira & Fernandes (2009), full-severity simulation matrices (linear RGB)
 CVD = {
@@ -162,7 +163,7 @@ def test_energy_split_swatches_match_the_bars(results):
 
 
 def test_variant_heatmap_is_colour_blind_safe_and_explained(dataset):
-    from lms import claims
+    from lms.studies import claims
 
     variant_study = study.variant_study(dataset, claims.load_claims(design=dataset.design("normal")),
                                         lms.Options(t_end_s=0.02))

@@ -9,8 +9,9 @@ from scipy.optimize import brentq
 from scipy.signal import butter
 
 import lms
-from lms.crashtest import NHTSA_10146, read_nhtsa
-from lms.pulse import (
+from lms.crashtests import pulse
+from lms.crashtests.read import NHTSA_10146, read_nhtsa
+from lms.crashtests.pulse import (
     CFC_CLASSES, OLC_GRAVITY, STANDARD_GRAVITY, cfc_filter, channel_pulse, from_result, j211_coefficients,
     pulse_metrics, rear_seat_pulse, remove_bias,
 )
@@ -323,11 +324,11 @@ def test_cfc_filter_of_several_records_filters_each_alone():
 
 
 def test_from_result_filters_like_a_test_channel_when_asked(simulated):
-    from lms import fit
+    from lms.crashtests import fit
 
     h = simulated.history
     filtered = from_result(simulated, cfc=60)
-    expected = pulse_metrics(h["t_s"], fit.filtered_decel(h["t_s"], h["a_body_mps2"], 60), simulated.design.v0_mps)
+    expected = pulse_metrics(h["t_s"], pulse.filtered_decel(h["t_s"], h["a_body_mps2"], 60), simulated.design.v0_mps)
     assert filtered.peak_g == pytest.approx(expected.peak_g, rel=1e-12)
     assert filtered.olc_g == pytest.approx(expected.olc_g, rel=1e-12)
     # CFC 60 smooths the simulated ripple: a lower peak than the raw record's

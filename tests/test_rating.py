@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from lms.crashtest import NHTSA_10146, read_nhtsa
-from lms.pulse import channel_pulse
-from lms.rating import RATING_DT_S, grade, iso18571
+from lms.crashtests.read import NHTSA_10146, read_nhtsa
+from lms.crashtests.pulse import channel_pulse
+from lms.crashtests.rating import RATING_DT_S, grade, iso18571
 
 T = np.arange(1501) * RATING_DT_S  # 0 to 0.15 s at 10 kHz: N = 1501 samples
 M = 30.0

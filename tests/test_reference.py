@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 import lms
-from lms.options import TWO_WAY
+from lms.model.options import TWO_WAY
 from lms.reference import simulate_fixed_step, simulate_reference
-from lms.simulate import largest_step
+from lms.model.simulate import largest_step
 
 MODES = ("normal", "reversed")
 COMBOS = list(itertools.product(lms.UNLOADING, lms.BOTTOMING, TWO_WAY))

@@ -7,7 +7,7 @@ import pytest
 
 import lms
 from lms.cli import main
-from lms.search import CONSTRAINT_FLOOR, GOALS_TOP, Limits, objective, search_energy_indices
+from lms.studies.search import CONSTRAINT_FLOOR, GOALS_TOP, Limits, objective, search_energy_indices
 
 MEMBERS = ["front_frame", "sheet_metal", "torque_box", "transmission_mount", "radiator"]
 LIMITS = Limits(peak_limit_g=32.0, share_min=0.65)

@@ -15,9 +15,9 @@ import pandas as pd
 import pytest
 
 import lms
-from lms import sensitivity, sweep
+from lms.studies import sensitivity, sweep
 from lms.cli import main
-from lms.simulate import largest_step
+from lms.model.simulate import largest_step
 
 ROOT = Path(__file__).resolve().parent.parent
 DATASET = ROOT / "data" / "ofochebe2015"
@@ -298,7 +298,7 @@ def test_finest_step_runs_every_sample_at_the_finest_step_any_needs(all_kinds):
 
 KILLED_AFTER_THREE = """
 import sys, time
-from lms import sweep
+from lms.studies import sweep
 space = sweep.load_space(sys.argv[1])
 def progress(done, total, rate):
     if done >= 3 * 64:
@@ -397,7 +397,7 @@ def test_a_two_worker_local_cluster_gives_the_local_result_bit_for_bit(all_kinds
             distributed.Client(cluster) as client:
         remote = sweep.run_sweep(space, tmp_path / "dask.parquet", 2048, seed=5, chunk=512, scheduler=client,
                                  progress=False)
-        assert sweep._threads_per_task(client) == max(1, (os.cpu_count() or 1) // 2)
+        assert sweep.evaluation.threads_per_task(client) == max(1, (os.cpu_count() or 1) // 2)
     assert remote.chunks_run == local.chunks_run >= 4
     a, b = local.frame(), remote.frame()
     assert (~a["failed"]).sum() > 500

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import lms
-from lms import study, timeline
+from lms.studies import study
+from lms.views import timeline
 from lms.cli import main as cli_main
 
 
@@ -39,7 +40,7 @@ def test_series_equal_history(results, recording):
                 _, values = series[f"/{mode}/members/{member.id}/{leaf}"]
                 assert np.array_equal(values, h[column.format(member.id)].to_numpy() * scale)
         _, decel = series[f"/{mode}/body/deceleration"]
-        assert np.array_equal(decel, -h["a_body_mps2"].to_numpy() / lms.kernel.G)
+        assert np.array_equal(decel, -h["a_body_mps2"].to_numpy() / lms.model.kernel.G)
         _, kinetic = series[f"/{mode}/energy/kinetic"]
         assert np.array_equal(kinetic, h["kinetic_energy_J"].to_numpy() * 1e-3)
         _, limit = series[f"/{mode}/body/limit"]
@@ -172,8 +173,8 @@ def test_mass_names_are_point_labels_off_the_boxes_and_the_barrier_name_clear_of
 
 
 def test_a_crash_tests_pulses_share_the_fitted_runs_timeline(results, tmp_path):
-    from lms.crashtest import NHTSA_10146
-    from lms.fit import measured_pulses
+    from lms.crashtests.read import NHTSA_10146
+    from lms.crashtests.fit import measured_pulses
 
     pulses = measured_pulses(NHTSA_10146)
     path = timeline.save_recording({"fitted": results["normal"]}, tmp_path / "fit.rrd",

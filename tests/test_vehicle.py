@@ -7,9 +7,9 @@ import shutil
 import numpy as np
 import pytest
 
-from lms.crashtest import (NHTSA_10146, NHTSA_2320, CrashTest, CrashTestError, Vehicle, read_nhtsa,
+from lms.crashtests.read import (NHTSA_10146, NHTSA_2320, CrashTest, CrashTestError, Vehicle, read_nhtsa,
                            read_pulse)
-from lms.pulse import STANDARD_GRAVITY, channel_pulse, pulse_metrics
+from lms.crashtests.pulse import STANDARD_GRAVITY, channel_pulse, pulse_metrics
 
 PULSE_2320 = NHTSA_2320 / "v02320tsv.078"
 V0_2320 = 56.5 / 3.6  # [m/s]
@@ -195,7 +195,7 @@ def test_isomme_vehicle_holds_the_mass(tmp_path):
     pytest.importorskip("pyisomme")
     from test_crashtest import synthetic_isomme
 
-    from lms.crashtest import read_isomme
+    from lms.crashtests.read import read_isomme
 
     path, _, _ = synthetic_isomme(tmp_path)
     test = read_isomme(path)

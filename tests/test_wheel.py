@@ -46,9 +46,9 @@ def _run(installed, *argv):
 
 def test_the_wheel_imports_its_own_copy_and_finds_its_data(installed):
     python, env_dir, _ = installed
-    code = ("import lms, json; from lms.crashtest import NHTSA_10146, NHTSA_2320; from lms import bounds; "
-            "d = lms.load_dataset(); t = lms.crashtest.read_nhtsa(NHTSA_10146); "
-            "print(json.dumps({'file': lms.__file__, 'data': str(lms.dataset.DATA_DIR), 'modes': list(d.modes), "
+    code = ("import lms, json; from lms.crashtests.read import NHTSA_10146, NHTSA_2320; from lms.crashtests import bounds; "
+            "d = lms.load_dataset(); t = lms.crashtests.read.read_nhtsa(NHTSA_10146); "
+            "print(json.dumps({'file': lms.__file__, 'data': str(lms.model.dataset.DATA_DIR), 'modes': list(d.modes), "
             "'test': t.test_number, 'neon': (NHTSA_2320 / 'v02320tsv.078').is_file(), "
             "'bounds': len(bounds.read_bounds().rows)}))")
     done = _run(installed, python, "-c", code)

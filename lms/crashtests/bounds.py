@@ -1,0 +1,426 @@
+"""The physical bounds of a fit: what a fitted car's parameters may be, as data the user can edit.
+
+A bounds file is a CSV (``data/fit/bounds.csv`` by default)::
+
+    parameter,applies_to,low,high,high_from,reason
+    gamma,all,0.25,4.0,,tolerance factor ...
+    crush_length_m,crush,0.05,1.0,,a one-way member crushes over at most ...
+    crush_length_m,mount,0.01,0.10,,a mount ... deflects centimetres
+    p,crush,0.02,0.20,,a crushed member is plastic ...
+    path_length_m,body,,1.2,front_to_firewall_m,no chain of members from the barrier to the body ...
+
+- ``parameter``: ``gamma`` (the tolerance factor), ``crush_length_m`` (a member's L [m]), ``p``
+  (a member's elastic ratio: its peak force is reached at p L), ``clearance_m`` (a member's gap
+  before it takes load [m]; ``low`` may be 0) or ``path_length_m`` [m].
+- ``applies_to``: for a member parameter, ``all``, ``crush`` (the one-way members), ``mount``
+  (the two-way ones) or a member id; a member id's row overrides a role's, a role's overrides
+  ``all``. A member that no ``p`` row reaches keeps its start design's p (not fitted); a member
+  that no ``crush_length_m`` row reaches keeps its L. For ``path_length_m``: the id of a mass
+  -- every chain of members that joins that mass to the barrier, each member's rear to the next
+  one's front, spans (clearances plus crush lengths) at most ``high``: a chain cannot close more
+  room than the car has. ``gamma`` takes ``all``.
+- ``low``, ``high``: the range; ``low`` = ``high`` fixes the value; ``low`` blank for a path.
+- ``high_from``: a quantity of the tested vehicle (`lms.crashtests.read.Vehicle`, e.g.
+  ``front_to_firewall_m``) that replaces ``high`` when the test states it.
+- ``reason``: why; printed with the fit.
+
+Bad rows raise one `lms.model.dataset.ProblemsError` naming the file, row, column, value and what was
+expected, all problems at once.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from lms.model.dataset import DATA_DIR, Problem, ProblemsError, _read_table
+
+BOUNDS_DIR = DATA_DIR / "fit"
+PHYSICAL = BOUNDS_DIR / "bounds.csv"
+LEGACY = BOUNDS_DIR / "bounds-legacy.csv"
+NAMED = {"physical": PHYSICAL, "legacy": LEGACY}
+COLUMNS = ("parameter", "applies_to", "low", "high", "high_from", "reason")
+PARAMETERS = ("gamma", "crush_length_m", "p", "clearance_m", "path_length_m")
+ROLES = ("all", "crush", "mount")
+# The vehicle quantities a bound may come from (attributes of lms.crashtests.read.Vehicle). [m]
+VEHICLE_QUANTITIES = ("front_to_firewall_m", "front_to_engine_m", "length_m", "wheelbase_m",
+                      "residual_crush_max_m")
+# How far a chain may exceed its room and still fit (rounding of the sums). [m]
+_PATH_TOLERANCE_M = 1e-9
+
+
+@dataclasses.dataclass(frozen=True)
+class Bound:
+    """One row of a bounds file, as read (``high_from`` not yet resolved)."""
+
+    parameter: str
+    applies_to: str
+    low: float | None
+    high: float
+    high_from: str | None
+    reason: str
+    row: int
+
+
+@dataclasses.dataclass(frozen=True)
+class Bounds:
+    """A bounds file, validated.
+
+    Attributes
+    ----------
+    source : str
+        The file.
+    rows : tuple of Bound
+    """
+
+    source: str
+    rows: tuple
+
+    def resolve(self, design, vehicle=None):
+        """The bounds of one fit: ranges per member and path, with the vehicle's quantities put in.
+
+        Parameters
+        ----------
+        design : lms.Design
+            The start design (its topology and member roles).
+        vehicle : lms.crashtests.read.Vehicle, optional
+            Supplies the ``high_from`` quantities it states.
+
+        Returns
+        -------
+        Resolved
+
+        Raises
+        ------
+        ProblemsError
+            If a row names a member or mass the design lacks, or the paths cannot be met even
+            with every length at its lower bound.
+        """
+        problems = []
+        ids = design.member_ids
+        masses = [m.id for m in design.masses if not m.at_barrier]
+        gamma = None
+        per = {"crush_length_m": {}, "p": {}, "clearance_m": {}}
+        rank = {"crush_length_m": {}, "p": {}, "clearance_m": {}}
+        paths = []
+        for b in self.rows:
+            high, source = b.high, "bounds file"
+            if b.high_from:
+                value = None if vehicle is None else getattr(vehicle, b.high_from, None)
+                if value is not None:
+                    high, source = float(value), f"the test's {b.high_from}"
+            if b.parameter == "gamma":
+                gamma = (b.low, high, b.reason, source)
+                continue
+            if b.parameter == "path_length_m":
+                if b.applies_to not in masses:
+                    problems.append(Problem(self.source, b.row, "applies_to", b.applies_to,
+                                            f"a moving mass of the design ({', '.join(masses)})"))
+                    continue
+                for chain in chains(design, b.applies_to):
+                    paths.append(Chain(b.applies_to, chain, high, source, b.reason, b.row))
+                continue
+            if b.applies_to in ROLES:
+                targets = [m.id for m in design.members
+                           if b.applies_to == "all" or (b.applies_to == "mount") == m.two_way]
+                level = 0 if b.applies_to == "all" else 1
+            elif b.applies_to in ids:
+                targets, level = [b.applies_to], 2
+            else:
+                problems.append(Problem(self.source, b.row, "applies_to", b.applies_to,
+                                        f"all, crush, mount or a member of the design ({', '.join(ids)})"))
+                continue
+            for member in targets:
+                if rank[b.parameter].get(member, -1) <= level:
+                    rank[b.parameter][member] = level
+                    per[b.parameter][member] = (b.low, high, b.reason, source)
+        if gamma is None:
+            problems.append(Problem(self.source, None, "parameter", None, "a row for gamma (its range)"))
+        resolved = None
+        if not problems:
+            resolved = Resolved(self.source, gamma, per["crush_length_m"], per["p"], tuple(paths), per["clearance_m"])
+            for path in resolved.paths:
+                least = sum(resolved.clearance_floor(design, m) + resolved.length_floor(design, m)
+                            for m in path.members)
+                if least > path.limit_m + _PATH_TOLERANCE_M:
+                    problems.append(Problem(self.source, path.row, "high", f"{path.limit_m:g}",
+                                            f"at least {least:.3f} m for the chain {' - '.join(path.members)} to "
+                                            f"the {path.mass} (its clearances and shortest lengths)"))
+        if problems:
+            raise ProblemsError(self.source, problems)
+        return resolved
+
+
+@dataclasses.dataclass(frozen=True)
+class Chain:
+    """One chain of members from a mass to the barrier and the room it may span."""
+
+    mass: str
+    members: tuple
+    limit_m: float
+    source: str
+    reason: str
+    row: int
+
+
+@dataclasses.dataclass(frozen=True)
+class Resolved:
+    """The bounds of one fit.
+
+    Attributes
+    ----------
+    source : str
+    gamma : (low, high, reason, source)
+    lengths : dict
+        ``{member: (low, high, reason, source)}`` of the crush lengths fitted. [m]
+    p : dict
+        ``{member: (low, high, reason, source)}`` of the elastic ratios fitted (low = high:
+        fixed at that value).
+    paths : tuple of Chain
+    clearances : dict
+        ``{member: (low, high, reason, source)}`` of the clearances fitted. [m]
+    """
+
+    source: str
+    gamma: tuple
+    lengths: dict
+    p: dict
+    paths: tuple
+    clearances: dict = dataclasses.field(default_factory=dict)
+
+    def length_floor(self, design, member):
+        """The shortest crush length [m] `member` may take: its lower bound if fitted, else the design's."""
+        return self.lengths[member][0] if member in self.lengths else design.member(member).crush_length_m
+
+    def clearance_floor(self, design, member):
+        """The smallest clearance [m] `member` may take: its lower bound if fitted, else the design's."""
+        return self.clearances[member][0] if member in self.clearances else design.member(member).clearance_m
+
+    def fit_paths(self, design, lengths, clearances=None):
+        """Crush lengths shortened, where a chain is too long, so that every chain fits its room.
+
+        Each member of a chain that spans more than its limit is scaled by the factor that makes
+        the chain fit (its clearances kept), the smallest factor over its chains, and never below
+        its lower bound; members whose length is not fitted keep theirs. A deterministic repair of
+        the search's candidates, so that every design it runs is inside the bounds.
+
+        Parameters
+        ----------
+        design : lms.Design
+        lengths : dict
+            ``{member: L}`` [m] of the fitted members.
+        clearances : dict, optional
+            ``{member: C}`` [m] of the members whose clearance is fitted (the others: the design's).
+
+        Returns
+        -------
+        dict
+            ``{member: L}`` [m].
+        """
+        ids = design.member_ids
+        row = np.array([[lengths.get(m, design.member(m).crush_length_m) for m in ids]])
+        gaps = dict(clearances or {})
+        c = np.array([[gaps.get(m, design.member(m).clearance_m) for m in ids]])
+        fitted = np.array([m in lengths for m in ids])
+        done = self.fit_path_arrays(design, row, c, fitted)[0]
+        return {m: float(done[j]) for j, m in enumerate(ids) if m in lengths}
+
+    def fit_path_arrays(self, design, lengths, clearances, fitted):
+        """`fit_paths` of many candidates at once.
+
+        Parameters
+        ----------
+        design : lms.Design
+        lengths, clearances : numpy.ndarray
+            (n, n_members) crush lengths and clearances. [m]
+        fitted : numpy.ndarray
+            (n_members,) bool: the members whose length may be shortened.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n, n_members) lengths, every chain within its room. [m]
+        """
+        ids = design.member_ids
+        floor = np.array([self.lengths[m][0] if m in self.lengths else 0.0 for m in ids])
+        chains = [(np.array([ids.index(m) for m in path.members]), path.limit_m) for path in self.paths]
+        out = np.array(lengths, dtype=float)
+        for _ in range(len(chains) + 1):  # a shortened member may shorten another chain: repeat
+            factors = np.ones_like(out)
+            shortened = False
+            for idx, limit in chains:
+                free, held = idx[fitted[idx]], idx[~fitted[idx]]
+                fixed = clearances[:, idx].sum(axis=1) + out[:, held].sum(axis=1)
+                loose = out[:, free].sum(axis=1)
+                over = fixed + loose > limit + _PATH_TOLERANCE_M
+                if free.size and over.any():
+                    factor = np.where(over, (limit - fixed) / np.where(loose > 0, loose, 1.0), 1.0)
+                    factors[:, free] = np.minimum(factors[:, free], factor[:, None])
+                    shortened = True
+            if not shortened:
+                break
+            out = np.where(fitted, np.maximum(floor, out * factors), out)
+        return out
+
+    def path_excess(self, design, lengths, clearances):
+        """Per candidate, how far its chains exceed their room, summed over chains, relative to each room.
+
+        `fit_path_arrays` shortens lengths only: fitted clearances that fill a room alone are left, and
+        this is what the search penalises (a violation, as a member past its length is).
+
+        Parameters
+        ----------
+        design : lms.Design
+        lengths, clearances : numpy.ndarray
+            (n, n_members). [m]
+
+        Returns
+        -------
+        numpy.ndarray
+            (n,) Σ max(0, span - room) / room over the chains. [-]
+        """
+        ids = design.member_ids
+        out = np.zeros(lengths.shape[0])
+        for path in self.paths:
+            idx = [ids.index(m) for m in path.members]
+            span = lengths[:, idx].sum(axis=1) + clearances[:, idx].sum(axis=1)
+            out += np.maximum(0.0, span - path.limit_m - _PATH_TOLERANCE_M) / path.limit_m
+        return out
+
+    def table(self, design=None):
+        """Every bound, one row each: ``parameter``, ``applies_to``, ``low``, ``high``, ``source``,
+        ``reason``, and, given the fitted `design`, ``value`` and ``active`` (at a bound, within 1 %
+        of the range, or a chain within 1 mm of its room)."""
+        rows = []
+        g = self.gamma
+        rows.append(("gamma", "all", g[0], g[1], g[3], g[2], None if design is None else design.gamma))
+        for name, table in (("crush_length_m", self.lengths), ("p", self.p), ("clearance_m", self.clearances)):
+            for member, (low, high, reason, source) in table.items():
+                value = None if design is None else getattr(design.member(member), name)
+                rows.append((name, member, low, high, source, reason, value))
+        for path in self.paths:
+            value = None if design is None else sum(design.member(m).clearance_m + design.member(m).crush_length_m
+                                                     for m in path.members)
+            rows.append(("path_length_m", f"{path.mass}: {' - '.join(path.members)}", None, path.limit_m,
+                         path.source, path.reason, value))
+        frame = pd.DataFrame(rows, columns=["parameter", "applies_to", "low", "high", "source", "reason", "value"])
+        if design is not None:
+            frame["active"] = [_active(r.parameter, r.low, r.high, r.value) for r in frame.itertuples()]
+        return frame
+
+
+def _active(parameter, low, high, value):
+    if parameter == "path_length_m":
+        return bool(value >= high - 1e-3)
+    if low == high:
+        return True  # fixed
+    span = high - low
+    return bool(min(value - low, high - value) <= 0.01 * span)
+
+
+def chains(design, mass_id):
+    """Every chain of members from a mass to the barrier: tuples of member ids, rear to front.
+
+    A chain goes from the mass forward through members whose rear mass is the current one, to a
+    mass arrested at the barrier (or the barrier itself), visiting no mass twice.
+    """
+    barrier = {m.id for m in design.masses if m.at_barrier} | {"barrier"}
+    out = []
+
+    def walk(mass, seen, members):
+        for member in design.members:
+            if member.rear != mass or member.front in seen:
+                continue
+            if member.front in barrier:
+                out.append((*members, member.id))
+            else:
+                walk(member.front, seen | {member.front}, (*members, member.id))
+
+    walk(mass_id, {mass_id}, ())
+    return out
+
+
+def read_bounds(path=PHYSICAL):
+    """Read and validate a bounds file (module docstring); ``"physical"`` or ``"legacy"`` name the packaged ones.
+
+    A topology folder may carry its own ``bounds.csv`` (`for_topology` picks it).
+
+    Returns
+    -------
+    Bounds
+
+    Raises
+    ------
+    ProblemsError
+        Every bad cell at once, each naming the file, row, column, value and what was expected.
+    """
+    path = Path(NAMED.get(str(path), path))
+    problems = []
+    rows = _read_table(path, COLUMNS, problems)
+    out = []
+    for r, cells in enumerate(rows, start=1):
+        parameter = cells.get("parameter", "")
+        if parameter not in PARAMETERS:
+            problems.append(Problem(str(path), r, "parameter", parameter, f"one of {', '.join(PARAMETERS)}"))
+            continue
+        applies = cells.get("applies_to", "")
+        if not applies:
+            problems.append(Problem(str(path), r, "applies_to", applies, "all, crush, mount, a member id or a mass id"))
+            continue
+        low = _number(path, r, "low", cells, problems, blank_ok=parameter == "path_length_m",
+                      zero_ok=parameter == "clearance_m")
+        high = _number(path, r, "high", cells, problems)
+        source = cells.get("high_from", "") or None
+        if source is not None and source not in VEHICLE_QUANTITIES:
+            problems.append(Problem(str(path), r, "high_from", source,
+                                    f"blank or a vehicle quantity ({', '.join(VEHICLE_QUANTITIES)})"))
+        if parameter == "path_length_m" and low is not None:
+            problems.append(Problem(str(path), r, "low", cells["low"], "blank (a path has only an upper bound)"))
+        if parameter == "gamma" and applies != "all":
+            problems.append(Problem(str(path), r, "applies_to", applies, "all (gamma is one number)"))
+        if parameter == "p" and high is not None and high > 1:
+            problems.append(Problem(str(path), r, "high", cells["high"], "at most 1 (p is a share of L)"))
+        if low is not None and high is not None and low > high:
+            problems.append(Problem(str(path), r, "low", cells["low"], f"at most high = {high:g}"))
+        if any((b.parameter, b.applies_to) == (parameter, applies) for b in out):
+            problems.append(Problem(str(path), r, "applies_to", applies,
+                                    f"one row for {parameter} of {applies} (an earlier row has it)"))
+        out.append(Bound(parameter, applies, low, high, source, cells.get("reason", ""), r))
+    if problems:
+        raise ProblemsError(str(path), problems)
+    return Bounds(str(path), tuple(out))
+
+
+def for_topology(folder):
+    """The physical bounds of a topology: `PHYSICAL`, with the rows of its folder's own ``bounds.csv``
+    (if it has one) added, each replacing a row of `PHYSICAL` for the same parameter and target.
+
+    Returns
+    -------
+    Bounds
+    """
+    base = read_bounds(PHYSICAL)
+    own = Path(folder) / "bounds.csv"
+    if not own.is_file():
+        return base
+    extra = read_bounds(own)
+    replaced = {(b.parameter, b.applies_to) for b in extra.rows}
+    return Bounds(f"{base.source} + {extra.source}",
+                  tuple(b for b in base.rows if (b.parameter, b.applies_to) not in replaced) + extra.rows)
+
+
+def _number(path, r, column, cells, problems, blank_ok=False, zero_ok=False):
+    text = cells.get(column, "")
+    if text == "" and blank_ok:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not (math.isfinite(value) and (value >= 0 if zero_ok else value > 0)):
+        problems.append(Problem(str(path), r, column, text, f"a finite number {'>=' if zero_ok else '>'} 0"))
+        return None
+    return value

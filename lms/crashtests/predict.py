@@ -1,0 +1,171 @@
+"""A (fitted) car at other impact speeds: predictions, with the members it was fitted with.
+
+`at_speed` gives the same car at another V0 with every member's tuned force kept (γ rescaled by
+(V_design / V0)^2, eq. 21); `predict` runs it at each speed of a list and reports its pulse,
+crush, rebound and the car's restitution (`car_rebound`: the moving masses' centre of mass);
+`prediction_steps` says whether the predictions are smooth in speed (`SMOOTH`,
+`RESTITUTION_RISE`); `records` gives the rows as JSON.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pandas as pd
+
+from lms.model.options import Options
+from .pulse import CFC, pulse_metrics, simulated_pulses
+
+PREDICTION_SPEEDS_KMH = (40.0, 48.0, 64.0)
+
+
+def at_speed(design, v0_mps):
+    """The same car at another impact speed: V0 changed, every member's tuned force kept.
+
+    Eq. 21 tunes the forces in proportion to γ V0^2, so γ is scaled by (V_design / V0)^2.
+
+    Parameters
+    ----------
+    design : lms.Design
+    v0_mps : float
+        [m/s]
+
+    Returns
+    -------
+    lms.Design
+    """
+    if not (isinstance(v0_mps, (int, float)) and math.isfinite(v0_mps) and v0_mps > 0):
+        raise ValueError(f"v0_mps = {v0_mps!r}: expected a finite speed > 0 [m/s]")
+    return dataclasses.replace(design, v0_mps=float(v0_mps), gamma=design.gamma * (design.v0_mps / v0_mps) ** 2)
+
+
+def predict(design, speeds_kmh=PREDICTION_SPEEDS_KMH, options=None, *, cfc=CFC, t_end_s=None):
+    """What a (fitted) car does at other impact speeds: predictions, not measurements.
+
+    Parameters
+    ----------
+    design : lms.Design
+    speeds_kmh : sequence of float
+        Impact speeds. [km/h]
+    options : lms.Options, optional
+    cfc : float
+        Filter of the body pulse whose peak is reported. [Hz]
+    t_end_s : float, optional
+        Crash duration (default: the options'). [s]
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per speed: ``speed_kmh``, ``kind`` (``"prediction"``), ``v0_mps``, ``peak_g`` (body, CFC-filtered as a test's),
+        ``peak_time_ms``, ``peak_unfiltered_g``, ``delta_v_mps``, ``dynamic_crush_m`` (the body's largest
+        displacement), ``separation_crush_m`` (where it leaves the structure,
+        `lms.crashtests.pulse.PulseMetrics`), ``time_to_zero_velocity_ms`` (NaN if it never stops),
+        ``rebound_mps`` (the body's largest rearward speed, as its accelerometer would give it),
+        ``body_restitution`` (that over V0), ``car_rebound_mps`` (the rearward speed of the
+        moving masses' centre of mass at the end of the run), ``restitution`` (that over V0:
+        the car's coefficient of restitution against the barrier, `car_rebound`),
+        ``left_barrier`` (no force on the barrier at the end, so the car's rebound is final),
+        ``olc_g`` (NaN if not reached), ``max_crush_ratio`` (largest |δ| / L of the members) and
+        ``most_crushed`` (that member), ``beyond_length_energy_fraction``,
+        ``kinetic_energy_fraction_end`` (kinetic energy left at the end over E0) and ``warnings``
+        (how many).
+    """
+    from .read import KMH_PER_MPS
+    from lms.model.simulate import at_its_step, simulate
+
+    options = Options() if options is None else options
+    if t_end_s is not None:
+        options = dataclasses.replace(options, t_end_s=t_end_s)
+    body = design.masses[0].id
+    rows = []
+    for speed in speeds_kmh:
+        car = at_speed(design, float(speed) / KMH_PER_MPS)
+        result = simulate(car, at_its_step(car, options))
+        pulse = simulated_pulses(result, [body], cfc)[body]
+        m = pulse_metrics(pulse.index.to_numpy(), pulse.to_numpy(), car.v0_mps)
+        rows.append({"speed_kmh": float(speed), "kind": "prediction", "v0_mps": car.v0_mps, "peak_g": m.peak_g,
+                     "peak_time_ms": m.peak_time_s * 1000.0, "peak_unfiltered_g": result.peak_body_decel_g,
+                     "delta_v_mps": m.delta_v_mps, "dynamic_crush_m": m.dynamic_crush_m,
+                     "separation_crush_m": m.separation_crush_m,
+                     "time_to_zero_velocity_ms": np.nan if m.time_to_zero_velocity_s is None
+                     else m.time_to_zero_velocity_s * 1000.0,
+                     "rebound_mps": m.rebound_mps, "body_restitution": m.restitution,
+                     **dict(zip(("car_rebound_mps", "left_barrier"), car_rebound(result))),
+                     "olc_g": np.nan if m.olc_g is None else m.olc_g,
+                     "max_crush_ratio": float(np.max(result.max_crush_ratios)),
+                     "most_crushed": design.member_ids[int(np.argmax(result.max_crush_ratios))],
+                     "beyond_length_energy_fraction": result.beyond_length_energy_fraction,
+                     "kinetic_energy_fraction_end": result.kinetic_energy_fraction_end,
+                     "warnings": len(result.warnings)})
+        rows[-1]["restitution"] = rows[-1]["car_rebound_mps"] / car.v0_mps
+    columns = list(rows[0]) if rows else []
+    order = columns[:columns.index("car_rebound_mps") + 1] + ["restitution"] if rows else []
+    return pd.DataFrame(rows, columns=order + [c for c in columns if c not in order])
+
+
+# The car's restitution is read from its centre of mass, not from the body alone: the model has no
+# damping, so once the car has left the barrier its engine and subframe go on vibrating on their
+# mounts and trade momentum with the body; the body's own rebound then depends on the phase of that
+# vibration at the end (±0.3 m/s between speeds 1 km/h apart in the fitted Camry), the centre of mass's
+# does not (the moving masses' momentum changes only by the barrier's force).
+def car_rebound(result):
+    """The car's rebound: the rearward speed of its moving masses' centre of mass at the end of a run.
+
+    Parameters
+    ----------
+    result : lms.CrashResult
+
+    Returns
+    -------
+    rebound_mps : float
+        -Σ m_i v_i / Σ m_i over the masses not held at the barrier, at the last recorded time. [m/s]
+    left_barrier : bool
+        True if the barrier carries no force at that time (so no later contact changes it).
+    """
+    history = result.history
+    moving = [m for m in result.design.masses if not m.at_barrier]
+    total = sum(m.mass_kg for m in moving)
+    momentum = sum(m.mass_kg * float(history[f"v_{m.id}_mps"].iloc[-1]) for m in moving)
+    return -momentum / total, bool(abs(float(history["barrier_force_N"].iloc[-1])) == 0.0)
+
+
+# What "smooth in speed" means for predictions 1 km/h apart (issue 20): no step between adjacent speeds
+# larger than these, and restitution not rising with speed by more than RESTITUTION_RISE.
+SMOOTH = {"peak_relative": 0.10, "crush_relative": 0.10, "restitution": 0.05}
+RESTITUTION_RISE = 0.02
+
+
+def prediction_steps(table):
+    """The largest changes between adjacent speeds of a `predict` table (sorted by speed).
+
+    Returns
+    -------
+    dict
+        ``peak_relative`` and ``crush_relative``: largest |change| over the smaller value;
+        ``restitution``: largest |change| of the car's restitution; ``restitution_rise``: its
+        largest rise from any speed to any higher one (0 if it never rises); the same of the body's
+        alone as ``body_restitution`` and ``body_restitution_rise`` where the table has it (reported,
+        not judged: see `car_rebound`); ``smooth``: peak, crush and the car's restitution within
+        `SMOOTH` and `RESTITUTION_RISE`.
+    """
+    t = table.sort_values("speed_kmh")
+    out = {}
+    for key, column in (("peak_relative", "peak_g"), ("crush_relative", "dynamic_crush_m")):
+        v = t[column].to_numpy(dtype=float)
+        out[key] = float(np.max(np.abs(np.diff(v)) / np.minimum(v[1:], v[:-1]))) if v.size > 1 else 0.0
+    for key, column in (("restitution", "restitution"), ("body_restitution", "body_restitution")):
+        if column not in t:
+            continue
+        e = t[column].to_numpy(dtype=float)
+        out[key] = float(np.max(np.abs(np.diff(e)))) if e.size > 1 else 0.0
+        lowest_before = np.minimum.accumulate(e)
+        out[f"{key}_rise"] = float(np.max(e - lowest_before)) if e.size else 0.0
+    out["smooth"] = bool(all(out[k] <= SMOOTH[k] for k in SMOOTH) and out["restitution_rise"] <= RESTITUTION_RISE)
+    return out
+
+
+def records(table):
+    """The rows of a table (`predict`'s) as JSON-ready dicts, NaN as None."""
+    return [{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()}
+            for row in table.to_dict(orient="records")]

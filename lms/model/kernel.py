@@ -1,0 +1,719 @@
+"""The compiled integrator: velocity Verlet over piecewise member laws.
+
+Why velocity Verlet: the member laws carry history (largest deformation,
+elastic-plastic force and sets) that must be committed once per step, not per
+Runge-Kutta stage; Verlet evaluates the forces once per step. It also keeps
+the energy ledger honest: with the member work accumulated by the trapezoidal
+rule on the same forces the steps use, kinetic energy plus work differs from
+E0 only by dt^2/8 sum(m a^2), whatever kinks the laws have. Where a step
+crosses a kink at which the trapezoid would book work a member never did
+(engaging, letting go, two-way members), the exact work of that piece is
+booked instead, so that work never falls below zero.
+
+That closure is bookkeeping, not proof of the laws: it holds whatever force
+law the steps use. The laws are proven by the hand-derived tests in
+``tests/test_laws.py`` and by the independent integration of
+`lms.reference`.
+
+Each member's work is also split into the part done while |d| <= L and the
+part done beyond its crushable length L (zone 4); the step that crosses L is
+split at L, with the law's force at L on the far side.
+
+`run_single` steps one design; a batch is stepped by `lms.model.lanes`, designs side by
+side in vector lanes, with the laws below as selects and its rare steps taken again
+by `member_step`, so that a batch row equals the single run bit for bit. A
+step of a member (`member_step`) is split in two: `one_way_common` or `two_way_common`,
+the force and the trapezoidal work every step needs, and `member_rare`, the exact pieces of
+the few steps that engage or let go, cross the crushable length, bear on a solid
+stack or move a clipped mount along a bound. A member's parameters travel as a tuple of
+floats (`params`), its state as plain numbers: no array views in the hot loop.
+
+Everything here works on plain arrays built by `lms.model.simulate`; the numba
+functions are compiled on first use and cached on disk. Those marked `compiled_only` have no
+Python entry point: call them from compiled code only (from Python they crash the interpreter).
+"""
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from numba import config, njit, types
+from numba.extending import intrinsic
+
+from .layout import (  # noqa: F401 (re-exported: the kernel's vocabulary)
+    G, C, DP, DS, L, FP, FS, K, FB, KB, KUB, TWO, STACK, Z2S, KS, YB, INVK, N_PARAMS, ELASTIC, RIGID,
+    PAPER_SIGN, UNLOADING_CODES, PRANDTL, CLIPPED, TWO_WAY_CODES, PEAK_G, PEAK_T, STOP_T, KE_END,
+    CLOSURE_MAX, DIVERGED_T, N_SCALARS, DIVERGED_CLOSURE, MAX_D, MAX_REACH, CONSUMED_T, WORK_END,
+    WORK_BEYOND_END, WORK_MIN, N_MEMBER_SUMMARY, derive,
+)
+
+# Nudges a deformation just past L, to read a law on its far side.
+_PAST = 1e-12
+# Columns of run_single's member state: deformation, force, largest deformation, compressive and
+# tensile sets, work, work beyond L.
+SD, SF, SDMAX, SZC, SZT, SW, SWB = range(7)
+
+# For what only compiled code calls: numba then builds no Python or C entry point for it, which was
+# about 2 s of the first run's 10 (numba's compile events, one process each: README, First run). Such a
+# function must not be called from Python: numba has no wrapper to call and the interpreter crashes
+# (tests/test_compile.py checks that no code of the project does). `run_single` (`lms.model.simulate`
+# calls it), `params`, `envelope` and `one_way_force` (tests and `lms.views.plots` do) keep theirs.
+compiled_only = njit(cache=True, error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True)
+
+
+def function_attributes(*attributes, lost):
+    """An intrinsic that gives the function calling it these LLVM function attributes.
+
+    attributes : LLVM's keywords ("alwaysinline", "noinline") or its quoted key-value strings
+    ('"prefer-vector-width"="512"'); lost : what a build without them lacks, for the warning given
+    should llvmlite refuse them (the function then compiles without, and computes the same).
+    """
+    @intrinsic
+    def mark(typingctx):
+        def codegen(context, builder, signature, args):
+            marks = builder.function.attributes
+            try:
+                for attribute in attributes:
+                    if attribute == "alwaysinline" and ("noinline" in marks or "optnone" in marks):
+                        continue  # a debug build (NUMBA_DEBUGINFO, ...) keeps its calls: LLVM rejects both
+                    if attribute.startswith('"'):  # llvmlite's add() takes only the keyword ones
+                        set.add(marks, attribute)
+                    else:
+                        marks.add(attribute)
+            except Exception as error:  # an llvmlite that changed its attribute sets: lose the speed, not the run
+                warnings.warn(f"lms: {lost} ({error})", stacklevel=1)
+            return context.get_dummy_value()
+        return types.none(), codegen
+    return mark
+
+
+# Has LLVM inline the calling function wherever it is called. The per-step member code is inlined
+# into the step loops this way, not by numba's own `inline="always"`, which copies and types the
+# callee's IR again at every call site: that was about 0.5 s of a first `simulate`'s compile and 3-4 s
+# of a first batch's (scratch timings, alternated: README, First run), for code as fast
+# (`benchmarks/kernel_ab.py`, `benchmarks/lanes_ab.py`) and the same numbers. Not numba's
+# `forceinline` option: the functions compiled for the one that has it inherit it, and `member_rare`
+# (the rare steps) would be inlined into the step loop too.
+inline_into_callers = function_attributes("alwaysinline", lost="the member laws stay calls in the step loops")
+
+
+# numba's JIT switched off (NUMBA_DISABLE_JIT, for debugging) runs the kernel as Python, where an
+# intrinsic cannot be called
+_COMPILED = not config.DISABLE_JIT
+
+
+@njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
+def params(P, j):
+    """Member j's row of the table as a tuple (the laws index it by the column constants)."""
+    return (P[j, 0], P[j, 1], P[j, 2], P[j, 3], P[j, 4], P[j, 5], P[j, 6], P[j, 7], P[j, 8], P[j, 9], P[j, 10],
+            P[j, 11], P[j, 12], P[j, 13], P[j, 14], P[j, 15])
+
+
+@njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
+def envelope(d, p):
+    """Loading envelope F_env(d) of one member for d >= 0 [N]; 0 for d <= 0."""
+    if d <= 0.0:
+        return 0.0
+    if d <= p[DP]:
+        return p[K] * d
+    if d <= p[DS]:
+        return p[FP] + p[Z2S] * (d - p[DP])
+    if d <= p[L]:
+        return p[FS]
+    return p[FB] + p[KB] * (d - p[L])
+
+
+@compiled_only
+def envelope_work(d, p):
+    """Area under the envelope from 0 to d >= 0 [J] (its antiderivative)."""
+    if d <= 0.0:
+        return 0.0
+    a = min(d, p[DP])
+    area = 0.5 * p[K] * a * a
+    if d > p[DP] and p[DS] > p[DP]:
+        a = min(d, p[DS]) - p[DP]
+        area += p[FP] * a + 0.5 * p[Z2S] * a * a
+    if d > p[DS]:
+        area += p[FS] * (min(d, p[L]) - p[DS])
+    if d > p[L]:
+        a = d - p[L]
+        area += p[FB] * a + 0.5 * p[KB] * a * a
+    return area
+
+
+# -- one-way members ------------------------------------------------------------------------------
+
+@njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
+def one_way_force(d, rate, p, dmax, unloading, inv_vs):
+    """Force of a one-way member at d [N], given its largest deformation before this step.
+
+    d : deformation [m]; rate : its rate [m/s]; dmax : largest deformation so far [m];
+    inv_vs : 1 / sign_velocity [s/m].
+    """
+    if _COMPILED:
+        inline_into_callers()
+    if p[STACK] > 0.0:
+        if d > p[L]:
+            return p[FB] + p[KB] * (d - p[L])  # a solid stack: elastic both ways
+        dmax = min(dmax, p[L])  # nothing beyond L has yielded
+    if unloading == PAPER_SIGN:
+        if d <= 0.0:
+            return 0.0
+        if d <= p[DP]:
+            return p[K] * d
+        if d > p[L]:  # zone 4 takes eq. 14's elastic form, the sign only Z2 and Z3 (eq. A3): no pull
+            return max(0.0, p[FB] + p[KB] * (d - p[L]))
+        return min(1.0, max(-1.0, rate * inv_vs)) * envelope(d, p)
+    if d >= dmax:
+        return envelope(d, p)
+    if unloading == ELASTIC:
+        ku = p[K] if dmax <= p[L] else p[KUB]
+        return max(0.0, envelope(dmax, p) - ku * (dmax - d))
+    # rigid: reversible below delta_p until the first yield, then no force off the envelope
+    if dmax <= p[DP]:
+        return max(0.0, p[K] * d)
+    return 0.0
+
+
+@compiled_only
+def _branch_slope(d, p, dmax, unloading):
+    """Slope of the linear branch through zero force a one-way member is on at d, or 0."""
+    if p[STACK] > 0.0:
+        if d > p[L]:
+            return p[KB] if p[FB] == 0.0 else 0.0
+        dmax = min(dmax, p[L])
+    if d <= p[DP] and dmax <= p[DP]:
+        return p[K]
+    if unloading == ELASTIC and d < dmax:
+        return p[K] if dmax <= p[L] else p[KUB]
+    if unloading == PAPER_SIGN and d <= p[DP]:
+        return p[K]
+    if unloading == PAPER_SIGN and d > p[L] and p[FB] == 0.0:
+        return p[KB]
+    return 0.0
+
+
+@compiled_only
+def one_way_work(d_old, d_new, f_old, f_new, p, dmax_old, unloading):
+    """Work done on one one-way member over one step [J].
+
+    The trapezoidal rule, except where a member engages or lets go
+    within the step on a linear branch: there the force was zero over part of
+    the step, and the exact work f^2 / (2 k_branch) is booked instead (the
+    trapezoid would over- or under-count it by O(f dd)). A rigid member that
+    drops off its envelope keeps the trapezoid: that half-step of force is
+    what the velocity update applied, so the ledger books it too.
+    """
+    step = d_new - d_old
+    if (f_old == 0.0) != (f_new == 0.0):
+        if f_old == 0.0 and d_new > d_old:
+            slope = _branch_slope(d_new, p, dmax_old if d_new < dmax_old else d_new, unloading)
+            if slope > 0.0:
+                return 0.5 * f_new * f_new / slope
+        elif f_new == 0.0 and d_new < d_old:
+            slope = _branch_slope(d_old, p, dmax_old, unloading)
+            if slope > 0.0:
+                return -0.5 * f_old * f_old / slope
+    return 0.5 * (f_old + f_new) * step
+
+
+# -- two-way members ------------------------------------------------------------------------------
+
+@compiled_only
+def _elastic_force(d, p):
+    """G(d): force along a two-way member's elastic line from d = 0 (slope k, KUB beyond L) [N]."""
+    a = abs(d)
+    g = p[K] * min(a, p[L]) + p[KUB] * max(a - p[L], 0.0)
+    return g if d >= 0.0 else -g
+
+
+@compiled_only
+def _elastic_energy(d, p):
+    """H(d) = integral of G from 0 to d [J]."""
+    a = abs(d)
+    inside = min(a, p[L])
+    outside = max(a - p[L], 0.0)
+    return 0.5 * p[K] * inside * inside + p[K] * p[L] * outside + 0.5 * p[KUB] * outside * outside
+
+
+@compiled_only
+def _bottom_force(d, ks, p):
+    """Force of the bottoming spring at d [N]: ks (|d| - L) beyond L, signed like d."""
+    excess = abs(d) - p[L]
+    if excess <= 0.0:
+        return 0.0
+    return ks * excess if d >= 0.0 else -ks * excess
+
+
+@compiled_only
+def _yield_bound(x, p):
+    """Yield force of a Prandtl member at an excursion x > 0 from its opposite set [N]."""
+    if x <= p[L]:
+        return envelope(x, p)
+    return p[YB]
+
+
+@compiled_only
+def prandtl_force(d, d_old, f_old, zc, zt, p):
+    """Force [N] of a Prandtl (elastic-plastic) two-way member at d, and whether it yields.
+
+    The member is an elastic-plastic element (slope k) plus, beyond |d| = L, a reversible
+    bottoming spring. The elastic-plastic part is bounded in compression by the envelope measured
+    from the tensile set zt, F_env(d - zt), and in tension by the envelope measured from the
+    compressive set zc, -F_env(zc - d); unloading from either side pulls back through zero force at
+    the set. Returns (force, yield code: 0 elastic, 1 compressive yield, -1 tensile yield: the
+    trial force of the elastic-plastic part was cut back to that bound).
+    """
+    ks = p[KS]
+    trial = f_old - _bottom_force(d_old, ks, p) + p[K] * (d - d_old)
+    spring = _bottom_force(d, ks, p)
+    if trial >= 0.0:  # only the compressive bound can cut it (the tensile one is <= 0)
+        up = d - zt
+        upper = _yield_bound(up, p) if up > 0.0 else 0.0
+        if trial > upper:
+            return upper + spring, 1
+    else:
+        lo = zc - d
+        lower = -_yield_bound(lo, p) if lo > 0.0 else 0.0
+        if trial < lower:
+            return lower + spring, -1
+    return trial + spring, 0
+
+
+@compiled_only
+def prandtl_step(d, d_old, f_old, zc, zt, p):
+    """Force [N], new sets zc, zt [m] and exact work [J] of a Prandtl member over one step.
+
+    The work is the change of the stored elastic energy (the elastic-plastic part's f^2 / 2k and
+    the bottoming spring's) plus the dissipation f dz of the moving set (trapezoidal in z), so a
+    member never books negative work: what it holds it returns, what it dissipated is gone.
+    """
+    if _COMPILED:
+        inline_into_callers()
+    force, code = prandtl_force(d, d_old, f_old, zc, zt, p)
+    ks = p[KS]
+    e_old = max(abs(d_old) - p[L], 0.0)
+    e_new = max(abs(d) - p[L], 0.0)
+    work = 0.5 * ks * (e_new * e_new - e_old * e_old)
+    if p[K] > 0.0:
+        fp_old = f_old - _bottom_force(d_old, ks, p)
+        fp = force - _bottom_force(d, ks, p)
+        work += 0.5 * (fp * fp - fp_old * fp_old) * p[INVK]
+        if code != 0:
+            z_new = d - fp * p[INVK]
+            work += 0.5 * (fp_old + fp) * (z_new - (d_old - fp_old * p[INVK]))
+            if code > 0:
+                zc = z_new
+            else:
+                zt = z_new
+    return force, zc, zt, work
+
+
+@compiled_only
+def clipped_step(d, d_old, f_old, p):
+    """Force [N] of a clipped two-way member at d, and its exact work over the step [J].
+
+    The force moves along the elastic line (slope k, the bottoming stiffness beyond L) and is
+    clipped to [-F_env(-d), F_env(d)]: after a compressive yield the member is slack between its
+    set and d = 0. The work is exact on every piece of that law: elastic moves by the line's
+    energy, moves along a bound by the envelope's area, and a pass through zero force by the
+    stored energy returned and taken.
+    """
+    step = d - d_old
+    trial = f_old + _elastic_force(d, p) - _elastic_force(d_old, p)
+    upper = envelope(d, p) if d > 0.0 else 0.0
+    lower = -envelope(-d, p) if d < 0.0 else 0.0
+    force = min(max(trial, lower), upper)
+    if lower < trial < upper:
+        work = f_old * step + _elastic_energy(d, p) - _elastic_energy(d_old, p) - _elastic_force(d_old, p) * step
+    elif trial >= upper > 0.0 and d_old > 0.0 and f_old >= envelope(d_old, p) * (1.0 - 1e-12):
+        work = envelope_work(d, p) - envelope_work(d_old, p)
+    elif trial <= lower < 0.0 and d_old < 0.0 and f_old <= -envelope(-d_old, p) * (1.0 - 1e-12):
+        work = envelope_work(-d, p) - envelope_work(-d_old, p)
+    else:
+        k_old = p[K] if abs(d_old) <= p[L] else p[KUB]
+        k_new = p[K] if abs(d) <= p[L] else p[KUB]
+        returning = f_old != 0.0 and step * f_old < 0.0 and force * f_old <= 0.0
+        engaging = f_old == 0.0 and force != 0.0 and step * force > 0.0
+        if returning or engaging:  # a line of zero slope (a member of lambda = 0) holds no energy
+            work = (-0.5 * f_old * f_old / k_old if k_old > 0.0 else 0.0) + \
+                (0.5 * force * force / k_new if k_new > 0.0 else 0.0)
+        else:
+            work = 0.5 * (f_old + force) * step
+    return force, work
+
+
+# -- one member, one step -------------------------------------------------------------------------
+
+@compiled_only
+def _beyond_share(d_old, d_new, f_old, f_new, work, f_edge, edge):
+    """The part of a step's work done beyond the crushable length [J].
+
+    edge is the signed boundary (+L, or -L for a two-way member in tension) the step may cross and
+    f_edge the law's force just past it; a step wholly beyond L books all its work there.
+    """
+    out_old = d_old > edge if edge > 0.0 else d_old < edge
+    out_new = d_new > edge if edge > 0.0 else d_new < edge
+    if out_old and out_new:
+        return work
+    if out_new:  # leaving the member's length: the trapezoid from the edge on
+        return 0.5 * (f_edge + f_new) * (d_new - edge)
+    if out_old:  # coming back
+        return 0.5 * (f_old + f_edge) * (edge - d_old)
+    return 0.0
+
+
+@compiled_only
+def _stack_work(d_old, d_new, f_old, f_new, rate, p, dmax_old, unloading, inv_vs):
+    """Work [J] of a one-way member on a solid stack over one step, and the part of it beyond L.
+
+    The stack is a spring: its part of the step is booked exactly, F_B e + K_B e^2 / 2 between the
+    excursions e = max(d - L, 0), so that what it stores it returns to the joule; the part inside
+    L is the trapezoid up to the law's force at L on the inner side.
+    """
+    e_old = max(d_old - p[L], 0.0)
+    e_new = max(d_new - p[L], 0.0)
+    beyond = p[FB] * (e_new - e_old) + 0.5 * p[KB] * (e_new * e_new - e_old * e_old)
+    if d_old > p[L] and d_new > p[L]:
+        return beyond, beyond
+    f_inner = one_way_force(p[L] * (1.0 - _PAST), rate, p, dmax_old, unloading, inv_vs)
+    if d_new > p[L]:
+        inside = 0.5 * (f_old + f_inner) * (p[L] - d_old)
+    else:
+        inside = 0.5 * (f_inner + f_new) * (d_new - p[L])
+    return inside + beyond, beyond
+
+
+# Inlined into the step loop by LLVM (`inline_into_callers`), with the force laws they call
+# (one_way_force, prandtl_step, inlined wherever they are called): a call boundary passing the
+# parameter tuple costs more than the member's law (run_single: 152 against 88 ns a step when LLVM was
+# left to decide, and did not inline those two).
+# Each returns what every step needs; where `rare` is true the step engages or lets go, crosses L,
+# bears on a solid stack or moves a clipped mount along a bound, and its work must come from
+# `member_rare`.
+@compiled_only
+def two_way_common(d_new, p, d_old, f_old, zc, zt, two_way):
+    """A two-way member stepped from (d_old, f_old, sets zc, zt) to d_new.
+
+    Returns (force [N], zc, zt [m], work, beyond-L work [J], rare).
+    """
+    if _COMPILED:
+        inline_into_callers()
+    if two_way == PRANDTL:
+        f_new, zc_new, zt_new, w = prandtl_step(d_new, d_old, f_old, zc, zt, p)
+        rare = False
+    else:
+        trial = f_old + _elastic_force(d_new, p) - _elastic_force(d_old, p)
+        upper = envelope(d_new, p) if d_new > 0.0 else 0.0
+        lower = -envelope(-d_new, p) if d_new < 0.0 else 0.0
+        f_new = min(max(trial, lower), upper)
+        step = d_new - d_old
+        w = f_old * step + _elastic_energy(d_new, p) - _elastic_energy(d_old, p) - _elastic_force(d_old, p) * step
+        rare = not (lower < trial < upper)  # on a bound: the pieces of `clipped_step`
+        zc_new, zt_new = zc, zt
+    out_old = abs(d_old) > p[L]
+    out_new = abs(d_new) > p[L]
+    same_side = d_old * d_new > 0.0
+    wb = w if (out_old and out_new and same_side) else 0.0
+    rare = rare or (out_old != out_new) or (out_old and out_new and not same_side)
+    return f_new, zc_new, zt_new, w, wb, rare
+
+
+@compiled_only
+def one_way_common(d_new, rate, p, d_old, f_old, dmax, unloading, inv_vs):
+    """A one-way member stepped from (d_old, f_old, largest deformation dmax) to d_new.
+
+    Returns (force [N], work, beyond-L work [J], rare).
+    """
+    if _COMPILED:
+        inline_into_callers()
+    f_new = one_way_force(d_new, rate, p, dmax, unloading, inv_vs)
+    w = 0.5 * (f_old + f_new) * (d_new - d_old)
+    out_old = d_old > p[L]
+    out_new = d_new > p[L]
+    wb = w if (out_old and out_new) else 0.0
+    rare = ((f_old == 0.0) != (f_new == 0.0)) or (out_old != out_new) or (p[STACK] > 0.0 and (out_old or out_new))
+    return f_new, w, wb, rare
+
+
+@compiled_only
+def member_rare(d_new, rate, p, d_old, f_old, dmax, zc, zt, unloading, two_way, inv_vs, f_new, w):
+    """The exact work [J] of a step `one_way_common` or `two_way_common` flagged rare, and its part beyond L.
+
+    Returns (w, wb).
+    """
+    if p[TWO] > 0.0:
+        if two_way == CLIPPED:
+            _, w = clipped_step(d_new, d_old, f_old, p)
+        out_old = abs(d_old) > p[L]
+        out_new = abs(d_new) > p[L]
+        if not (out_old or out_new):
+            return w, 0.0
+        if out_old and out_new and d_old * d_new > 0.0:
+            return w, w
+        edge = p[L] if d_new + d_old >= 0.0 else -p[L]
+        past = edge * (1.0 + _PAST)
+        if two_way == PRANDTL:
+            f_edge, _ = prandtl_force(past, d_old, f_old, zc, zt, p)
+        else:
+            f_edge, _ = clipped_step(past, d_old, f_old, p)
+        return w, _beyond_share(d_old, d_new, f_old, f_new, w, f_edge, edge)
+    w = one_way_work(d_old, d_new, f_old, f_new, p, dmax, unloading)
+    if not (d_old > p[L] or d_new > p[L]):
+        return w, 0.0
+    if p[STACK] > 0.0:
+        return _stack_work(d_old, d_new, f_old, f_new, rate, p, dmax, unloading, inv_vs)
+    if d_old > p[L] and d_new > p[L]:
+        return w, w
+    f_edge = one_way_force(p[L] * (1.0 + _PAST), rate, p, dmax, unloading, inv_vs)
+    return w, _beyond_share(d_old, d_new, f_old, f_new, w, f_edge, p[L])
+
+
+@compiled_only
+def member_step(d_new, p, d_old, f_old, dmax_old, zc_old, zt_old, unloading, two_way, inv_vs, inv_dt):
+    """One member stepped from its state before the step to the deformation d_new: the whole step.
+
+    The common part, and the exact pieces of `member_rare` where it flags the step rare. `run_single`
+    steps every member with it, `lms.model.lanes` the steps its vector loop flags rare.
+    Returns (force [N], zc, zt [m], work, beyond-L work [J], rare); a one-way member's sets come back
+    as they were given.
+    """
+    if _COMPILED:
+        inline_into_callers()
+    rate = (d_new - d_old) * inv_dt
+    if p[TWO] > 0.0:
+        force, zc, zt, dw, dwb, rare = two_way_common(d_new, p, d_old, f_old, zc_old, zt_old, two_way)
+    else:
+        force, dw, dwb, rare = one_way_common(d_new, rate, p, d_old, f_old, dmax_old, unloading, inv_vs)
+        zc, zt = zc_old, zt_old
+    if rare:
+        dw, dwb = member_rare(d_new, rate, p, d_old, f_old, dmax_old, zc_old, zt_old, unloading, two_way, inv_vs,
+                              force, dw)
+    return force, zc, zt, dw, dwb, rare
+
+
+@compiled_only
+def zone(d, p):
+    """Load zone of a deformation: 0 open, 1 elastic, 2 peak-to-steady, 3 steady, 4 beyond L."""
+    if p[TWO] > 0.0:
+        d = abs(d)
+    if d <= 0.0:
+        return 0
+    if d <= p[DP]:
+        return 1
+    if d <= p[DS]:
+        return 2
+    if d <= p[L]:
+        return 3
+    return 4
+
+
+@njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
+def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, inv_vs, dt, n_steps,
+               record_every, t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec, wb_rec, z_rec, b_rec,
+               scalars, M, v_min, v_end):
+    """Integrate one design from t = 0 to n_steps * dt, recording every record_every-th step.
+
+    P : (n_members, N_PARAMS) member table (made by `derive`); inv_mass : 1 / mass of each moving mass.
+    The ``*_rec`` arrays take n_steps // record_every + 1 rows, or none (empty arrays: no history is
+    kept, as in a batch). The summary arrays are filled:
+    scalars[PEAK_G, PEAK_T, STOP_T, KE_END, CLOSURE_MAX, DIVERGED_T], the member summary
+    M[j, MAX_D...WORK_MIN] and, per mass, v_min, v_end [m/s]. The peak, the stop, the largest
+    deformations and the consumption times look at every step; the energy closure and the least
+    work at every recorded step.
+    """
+    n_free = inv_mass.shape[0]
+    n_members = P.shape[0]
+    half_dt = 0.5 * dt
+    inv_dt = 1.0 / dt
+    # the barrier as one more mass, at x = 0 with 1 / m = 0: every member reads and loads two masses
+    # without a branch (what it adds to the barrier's slot is never read)
+    # (plain loops, not np.where or slices: each numpy function compiled in here costs the first run seconds)
+    x = np.zeros(n_free + 1)
+    v = np.zeros(n_free + 1)
+    acc = np.zeros(n_free + 1)
+    im = np.zeros(n_free + 1)
+    for i in range(n_free):
+        v[i] = v0
+        im[i] = inv_mass[i]
+    # unsigned: a mass index read from memory then carries no wraparound code for negative indices,
+    # which four times a member cost a tenth of a step (1.12x, benchmarks/kernel_ab.py)
+    r_of = np.empty(n_members, np.uint64)
+    f_of = np.empty(n_members, np.uint64)
+    for j in range(n_members):
+        r_of[j] = rear[j] if rear[j] >= 0 else n_free
+        f_of[j] = front[j] if front[j] >= 0 else n_free
+    # a member's state in one row (7 columns, padded to 8: 64 bytes): one pointer for the loop to keep,
+    # not seven (1.02-1.07x a step, benchmarks/kernel_ab.py)
+    S = np.zeros((n_members, 8))
+    for j in range(n_members):
+        S[j, SD] = -P[j, C]  # every mass starts at x = 0
+        S[j, SDMAX] = S[j, SD]
+        M[j, MAX_REACH] = abs(S[j, SD]) if P[j, TWO] > 0.0 else S[j, SD]
+        # consumption is looked for on the rare steps, which every crossing of L is; a two-way member
+        # whose clearance exceeds L starts beyond it (a one-way member starts at d = -clearance <= 0)
+        M[j, CONSUMED_T] = 0.0 if M[j, MAX_REACH] > P[j, L] else np.nan
+        M[j, WORK_MIN] = 0.0
+    for i in range(n_free):
+        v_min[i] = v0
+    stop_t = np.nan
+    peak = -np.inf
+    peak_t = 0.0
+    closure_max = 0.0
+    diverged_t = np.nan
+    recording = t_rec.shape[0] > 0
+    if recording:  # row 0 as an int64, not the literal 0: one compiled _record, not two
+        _record(np.int64(0), 0.0, x, v, acc, S, rear, front, P, t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec,
+                wb_rec, z_rec, b_rec)
+    countdown = record_every
+    for step in range(1, n_steps + 1):
+        t = step * dt
+        v_prev_body = v[body]
+        for i in range(n_free):
+            v[i] += half_dt * acc[i]
+            x[i] += dt * v[i]
+            acc[i] = 0.0
+        for j in range(n_members):
+            p = params(P, j)
+            rj = r_of[j]
+            fj = f_of[j]
+            d_new = x[rj] - x[fj] - p[C]
+            d_old = S[j, SD]
+            f_old = S[j, SF]
+            dmax_old = S[j, SDMAX]
+            # one call site, member_step inlined with both laws (a call site for each kind, where LLVM
+            # can drop the other kind's law, ran no faster once LLVM inlines: kernel_ab.py, 0.99-1.00)
+            force, zcj, ztj, dw, dwb, rare = member_step(d_new, p, d_old, f_old, dmax_old, S[j, SZC], S[j, SZT],
+                                                         unloading, two_way, inv_vs, inv_dt)
+            # a one-way member has no sets to write, nor a reach other than its largest deformation
+            if p[TWO] > 0.0:
+                S[j, SZC] = zcj
+                S[j, SZT] = ztj
+                reach = abs(d_new)
+                if reach > M[j, MAX_REACH]:
+                    M[j, MAX_REACH] = reach
+            else:
+                reach = d_new
+            # a member is consumed the first step it passes L: a step that crosses L is a rare one
+            if rare and reach > p[L] and np.isnan(M[j, CONSUMED_T]):
+                M[j, CONSUMED_T] = t
+            # the largest deformation, also the summary's (and a one-way member's reach), written at the end
+            S[j, SDMAX] = d_new if d_new > dmax_old else dmax_old
+            S[j, SW] += dw
+            S[j, SWB] += dwb
+            S[j, SF] = force
+            S[j, SD] = d_new
+            acc[rj] -= force * im[rj]
+            acc[fj] += force * im[fj]
+        for i in range(n_free):
+            v[i] += half_dt * acc[i]
+            if v[i] < v_min[i]:
+                v_min[i] = v[i]
+        if np.isnan(stop_t) and v[body] <= 0.0 < v_prev_body:
+            stop_t = t - dt + dt * v_prev_body / (v_prev_body - v[body])
+        decel = -acc[body] / G
+        if decel > peak:
+            peak = decel
+            peak_t = t
+        countdown -= 1
+        if countdown == 0:
+            countdown = record_every
+            closure_max = _closure(v, inv_mass, S, e0, contact, M, closure_max)
+            if not closure_max <= DIVERGED_CLOSURE:  # NaN too: the integration has failed, stop here
+                diverged_t = t
+                break
+            if recording:
+                _record(step // record_every, t, x, v, acc, S, rear, front, P, t_rec, x_rec, v_rec, a_rec,
+                        d_rec, f_rec, w_rec, wb_rec, z_rec, b_rec)
+    ke = 0.0
+    for i in range(n_free):
+        ke += 0.5 * v[i] * v[i] / inv_mass[i]
+        v_end[i] = v[i]
+    scalars[PEAK_G] = peak
+    scalars[PEAK_T] = peak_t
+    scalars[STOP_T] = stop_t
+    scalars[KE_END] = ke
+    scalars[CLOSURE_MAX] = closure_max
+    scalars[DIVERGED_T] = diverged_t
+    for j in range(n_members):
+        M[j, MAX_D] = S[j, SDMAX]
+        if not P[j, TWO] > 0.0:
+            M[j, MAX_REACH] = S[j, SDMAX]
+        M[j, WORK_END] = S[j, SW]
+        M[j, WORK_BEYOND_END] = S[j, SWB]
+
+
+@compiled_only
+def _closure(v, inv_mass, S, e0, contact, M, closure_max):
+    """Fold the energy ledger and the least work of each member into the summary; returns closure_max.
+
+    NaN propagates (a failed integration must not look closed), and so does a mass carrying more
+    kinetic energy than E0: the members are passive, so that is a failed integration too, whatever
+    the ledger says.
+    """
+    total = contact
+    for i in range(inv_mass.shape[0]):
+        ke = 0.5 * v[i] * v[i] / inv_mass[i]
+        total += ke
+        if ke > (1.0 + DIVERGED_CLOSURE) * e0:
+            return np.inf
+    for j in range(S.shape[0]):
+        total += S[j, SW]
+        if S[j, SW] < M[j, WORK_MIN]:
+            M[j, WORK_MIN] = S[j, SW]
+    err = abs(e0 - total) / e0
+    return err if not err <= closure_max else closure_max
+
+
+@compiled_only
+def _record(row, t, x, v, acc, S, rear, front, P, t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec, wb_rec,
+            z_rec, b_rec):
+    """Write one history row (x, v, acc may carry a barrier slot past the free masses)."""
+    t_rec[row] = t
+    for i in range(x_rec.shape[1]):
+        x_rec[row, i] = x[i]
+        v_rec[row, i] = v[i]
+        a_rec[row, i] = acc[i]
+    barrier = 0.0  # summed in the members' order, as the step loop once did
+    for j in range(S.shape[0]):
+        d_rec[row, j] = S[j, SD]
+        f_rec[row, j] = S[j, SF]
+        w_rec[row, j] = S[j, SW]
+        wb_rec[row, j] = S[j, SWB]
+        z_rec[row, j] = zone(S[j, SD], params(P, j))
+        if rear[j] < 0:
+            barrier -= S[j, SF]
+        if front[j] < 0:
+            barrier += S[j, SF]
+    b_rec[row] = barrier
+
+
+def compiled(dispatcher):
+    """True if a kernel function is compiled in this process or cached on disk (its first call is quick)."""
+    from pathlib import Path
+
+    if not hasattr(dispatcher, "py_func"):  # numba's JIT switched off (NUMBA_DISABLE_JIT): nothing compiles
+        return True
+    if dispatcher.overloads:  # cheaper to ask than `signatures`, which lists them
+        return True
+    module = dispatcher.py_func.__module__.rsplit(".", 1)[-1]
+    name = dispatcher.py_func.__name__
+    # numba's own cache folder (NUMBA_CACHE_DIR moves it); its attribute is numba's, so fall back
+    folder = getattr(getattr(dispatcher, "_cache", None), "_cache_path", None) or Path(__file__).parent / "__pycache__"
+    return any(Path(folder).glob(f"{module}.{name}-*.nbi"))
+
+
+def announce_compile(dispatcher, stream=None):
+    """Say on stderr, once, that a kernel function is about to be compiled (seconds, then cached)."""
+    import sys
+
+    if not compiled(dispatcher):
+        print(f"lms: compiling the crash integrator ({dispatcher.py_func.__name__}) on its first run; "
+              "it is cached for the next ones ...", file=stream or sys.stderr, flush=True)
+
+
+def numba_threads():
+    """Number of threads the parallel batch kernel uses."""
+    import numba
+
+    return numba.get_num_threads()

@@ -1,0 +1,534 @@
+"""The batch integrator: designs side by side in SIMD lanes.
+
+`lms.model.kernel.run_single` steps one design, member after member, along the branches of its laws. A
+batch instead steps `LANES` designs at once: every array of the state has the designs as its
+innermost axis, and each law is written as a chain of selects (every branch computed, one kept), so
+that the compiler can run the loop over the lanes on vector registers. The selects compute the very
+expressions `lms.model.kernel` computes on its branches, in the same order, so that each design's numbers
+equal its `run_single` bit for bit (tests/test_energy.py, tests/test_lanes.py).
+
+The few steps whose work needs an exact piece (a member engaging or letting go, crossing its
+crushable length, on a solid stack, a clipped mount along a bound) are flagged in the vector loop,
+which leaves those lanes' state as it was; they are then stepped again, lane by lane, by
+`lms.model.kernel.member_step`, the single run's own code.
+
+Blocks of `LANES` designs are spread over the threads; the last block is filled up with copies of
+its last design, whose results are dropped.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+# _COMPILED: numba's JIT is on (under NUMBA_DISABLE_JIT the block runs as Python, where an intrinsic
+# cannot be called)
+from .kernel import _COMPILED, function_attributes, inline_into_callers, member_step
+from . import layout
+from .layout import (
+    G, N_PARAMS, ELASTIC, PAPER_SIGN, PRANDTL, PEAK_G, PEAK_T, STOP_T, KE_END, CLOSURE_MAX, DIVERGED_T,
+    DIVERGED_CLOSURE, MAX_D, MAX_REACH, CONSUMED_T, WORK_END, WORK_BEYOND_END, WORK_MIN,
+)
+
+# Designs a block steps together: three AVX-512 registers of float64 (six AVX2 ones). 16 ran 1.4x
+# slower; 32 run a large batch 8 % faster but a search's generation of 80 designs (3 blocks, a thread
+# idle) 5 % slower: benchmarks/lanes_ab.py, and the README's Speed section.
+LANES = 24
+# Lane indices and row offsets are unsigned: an index the compiler knows is not negative needs no
+# wraparound select, which would hide from it that a lane loop touches consecutive addresses.
+_U = np.uint64(LANES)
+C, DP, DS, L, FP, FS, K, FB, KB, KUB, TWO, STACK, Z2S, KS, YB, INVK = (
+    np.uint64(c) for c in (layout.C, layout.DP, layout.DS, layout.L, layout.FP, layout.FS, layout.K, layout.FB,
+                           layout.KB, layout.KUB, layout.TWO, layout.STACK, layout.Z2S, layout.KS, layout.YB,
+                           layout.INVK))
+
+
+# `lms.model.kernel.compiled_only`, written out here so that benchmarks/lanes_ab.py can build a copy of this
+# file uncached: what only compiled code calls gets no Python or C entry point
+compiled_only = njit(cache=True, error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True)
+
+
+@compiled_only
+def _env(d, dp, ds, l, fp, fs, k, fb, kb, z2s):
+    """`lms.model.kernel.envelope` as selects [N]."""
+    a = fb + kb * (d - l)
+    a = fs if d <= l else a
+    a = fp + z2s * (d - dp) if d <= ds else a
+    a = k * d if d <= dp else a
+    return 0.0 if d <= 0.0 else a
+
+
+@compiled_only
+def _bottom(d, ks, l):
+    """`lms.model.kernel._bottom_force` as selects [N]."""
+    excess = abs(d) - l
+    f = ks * excess if d >= 0.0 else -ks * excess
+    return 0.0 if excess <= 0.0 else f
+
+
+@compiled_only
+def _g(d, k, l, kub):
+    """`lms.model.kernel._elastic_force` [N]."""
+    a = abs(d)
+    g = k * min(a, l) + kub * max(a - l, 0.0)
+    return g if d >= 0.0 else -g
+
+
+@compiled_only
+def _h(d, k, l, kub):
+    """`lms.model.kernel._elastic_energy` [J]."""
+    a = abs(d)
+    inside = min(a, l)
+    outside = max(a - l, 0.0)
+    return 0.5 * k * inside * inside + k * l * outside + 0.5 * kub * outside * outside
+
+
+# A block's state lives in three flat arrays, a lane's value of a row at (row * LANES + lane) from
+# the row's base, so that the compiler sees every row a lane loop touches at a constant offset from
+# one pointer: nothing to rule out about aliasing, and the loop runs on vector registers.
+# Member rows, ST[(j * N_ROWS + row) * LANES + lane]: the state, the summary, and the step's rare flag.
+# (A rare lane keeps its state of before the step, and `_rare_lanes` steps it again with the single
+# run's own member_step: no copy of the state is made each step for it.)
+D_, F_, DMAX_, ZC_, ZT_, WK_, WB_, MXR_, CONS_, WMIN_, RARE_ = (np.uint64(r) for r in range(11))
+N_ROWS = 11
+# Mass rows, MS[(i * N_MASS_ROWS + row) * LANES + lane]; the barrier is the last mass, at x = 0 with 1/m = 0.
+X_, V_, A_, IM_, VMIN_ = (np.uint64(r) for r in range(5))
+N_MASS_ROWS = 5
+# Lane rows, LS[row * LANES + lane].
+PEAK_, PEAKT_, STOPT_, CLOS_, DIVT_, VPREV_, E0_, CONT_, TOT_, BAD_, ALIVE_ = (np.uint64(r) for r in range(11))
+N_LANE_ROWS = 11
+
+
+@njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
+def _aligned(n):
+    """n zeros starting on a 64-byte boundary, so that a row's vectors of 8 doubles never straddle two
+    cache lines (numba's allocations were 32-byte aligned here: a block ran 10-15 % slower on such rows)."""
+    raw = np.zeros(n + 8)
+    skip = ((64 - raw.ctypes.data % 64) % 64) // 8
+    return raw[skip:skip + n]
+
+
+# Lets LLVM vectorise the calling function's loops 512 bits wide where the CPU has AVX-512. LLVM's
+# tuning for recent Intel server cores keeps vectors at 256 bits unless a function asks for more
+# (clang's -mprefer-vector-width=512). The block and the lane laws inlined into it ask (each law's
+# loops are vectorised in its own module before LLVM inlines it): 8 designs a vector instead of 4, the
+# same IEEE operations, so the same numbers; on this project's machine (a Xeon of the Sapphire/Emerald
+# Rapids kind) a block ran 1.4x faster a design-step for it (benchmarks/lanes_ab.py, README's Speed
+# section). On a CPU without AVX-512 the vectors stay at 256 bits.
+_wide_vectors = function_attributes('"prefer-vector-width"="512"', lost="the batch kernel on 256-bit vectors")
+# Keeps the block out of its caller, whose preference would win there.
+_kept_out_of_callers = function_attributes("noinline", lost="the batch kernel inlined into its thread loop")
+
+
+
+@compiled_only
+def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, inv_vs, dt, n_steps, record_every,
+           lo, keep, acc_out, scalars, M, v_min, v_end):
+    """Step the designs lo .. lo + LANES - 1 of the batch (see `run_lanes`)."""
+    if _COMPILED:
+        _wide_vectors()
+        _kept_out_of_callers()
+    n_designs, nm = P.shape[0], P.shape[1]
+    nf = inv_mass.shape[1]
+    W = _U
+    half_dt = 0.5 * dt
+    inv_dt = 1.0 / dt
+    src = np.empty(LANES, np.int64)
+    for k in range(LANES):
+        src[k] = min(lo + k, n_designs - 1)
+    Q = _aligned(nm * N_PARAMS * LANES)
+    for j in range(nm):
+        for c in range(N_PARAMS):
+            for k in range(W):
+                Q[np.uint64((j * N_PARAMS + c) * LANES) + k] = P[src[k], j, c]
+    MS = _aligned((nf + 1) * N_MASS_ROWS * LANES)
+    LS = _aligned(N_LANE_ROWS * LANES)
+    for k in range(W):
+        for i in range(nf):
+            m = np.uint64(i * N_MASS_ROWS * LANES)
+            MS[m + IM_ * W + k] = inv_mass[src[k], i]
+            MS[m + V_ * W + k] = v0[src[k]]
+            MS[m + VMIN_ * W + k] = v0[src[k]]
+        LS[PEAK_ * W + k] = -np.inf
+        LS[STOPT_ * W + k] = np.nan
+        LS[DIVT_ * W + k] = np.nan
+        LS[E0_ * W + k] = e0[src[k]]
+        LS[CONT_ * W + k] = contact[src[k]]
+        LS[ALIVE_ * W + k] = 1.0
+    rr = np.empty(nm, np.int64)
+    ff = np.empty(nm, np.int64)
+    two = np.empty(nm, np.bool_)
+    for j in range(nm):
+        rr[j] = rear[j] if rear[j] >= 0 else nf
+        ff[j] = front[j] if front[j] >= 0 else nf
+        two[j] = P[src[0], j, TWO] > 0.0  # the topology: alike in every design of a batch
+    ST = _aligned(nm * N_ROWS * LANES)
+    for j in range(nm):
+        s = np.uint64(j * N_ROWS * LANES)
+        for k in range(W):
+            d0 = -Q[np.uint64(j * N_PARAMS * LANES) + C * W + k]  # every mass starts at x = 0
+            ST[s + D_ * W + k] = d0
+            ST[s + DMAX_ * W + k] = d0
+            ST[s + MXR_ * W + k] = abs(d0)  # a one-way member's reach is its largest deformation (DMAX_)
+            ST[s + CONS_ * W + k] = 0.0 if (two[j] and abs(d0) > Q[np.uint64(j * N_PARAMS * LANES) + L * W + k]) \
+                else np.nan  # as run_single: a two-way member may start beyond L
+    n_alive = LANES
+    kept = keep.shape[0] > 0
+    if kept:
+        _record(np.int64(0), MS, LS, lo, n_designs, keep, acc_out)  # an int64: one compiled _record
+    vb = np.uint64(body * N_MASS_ROWS * LANES) + V_ * W
+    ab = np.uint64(body * N_MASS_ROWS * LANES) + A_ * W
+    countdown = record_every
+    for step in range(1, n_steps + 1):
+        t = step * dt
+        for k in range(W):
+            LS[VPREV_ * W + k] = MS[vb + k]
+        for i in range(nf):
+            m = np.uint64(i * N_MASS_ROWS * LANES)
+            for k in range(W):
+                MS[m + V_ * W + k] += half_dt * MS[m + A_ * W + k]
+                MS[m + X_ * W + k] += dt * MS[m + V_ * W + k]
+                MS[m + A_ * W + k] = 0.0
+        for j in range(nm):
+            if two[j] and two_way == PRANDTL:
+                n_rare = _prandtl_lanes(Q, ST, MS, j, rr[j], ff[j])
+            elif two[j]:
+                n_rare = _clipped_lanes(Q, ST, MS, j, rr[j], ff[j])
+            else:
+                n_rare = _one_way_lanes(Q, ST, MS, j, rr[j], ff[j], unloading, inv_vs, inv_dt)
+            if n_rare > 0:
+                _rare_lanes(Q, ST, MS, j, rr[j], ff[j], unloading, two_way, inv_vs, inv_dt, t)
+            # both ends in one loop; what a barrier end (1/m = 0) gets is never read
+            s = np.uint64(j * N_ROWS * LANES)
+            mr = np.uint64(rr[j] * N_MASS_ROWS * LANES)
+            mf = np.uint64(ff[j] * N_MASS_ROWS * LANES)
+            for k in range(W):
+                force = ST[s + F_ * W + k]
+                MS[mr + A_ * W + k] -= force * MS[mr + IM_ * W + k]
+                MS[mf + A_ * W + k] += force * MS[mf + IM_ * W + k]
+        for i in range(nf):
+            m = np.uint64(i * N_MASS_ROWS * LANES)
+            for k in range(W):
+                vi = MS[m + V_ * W + k] + half_dt * MS[m + A_ * W + k]
+                MS[m + V_ * W + k] = vi
+                vmin = MS[m + VMIN_ * W + k]
+                MS[m + VMIN_ * W + k] = vi if vi < vmin else vmin
+        for k in range(W):
+            v_body = MS[vb + k]
+            vp = LS[VPREV_ * W + k]
+            stop_t = LS[STOPT_ * W + k]
+            stopping = np.isnan(stop_t) and v_body <= 0.0 < vp
+            LS[STOPT_ * W + k] = t - dt + dt * vp / (vp - v_body) if stopping else stop_t
+            decel = -MS[ab + k] / G
+            up = decel > LS[PEAK_ * W + k]
+            LS[PEAK_ * W + k] = decel if up else LS[PEAK_ * W + k]
+            LS[PEAKT_ * W + k] = t if up else LS[PEAKT_ * W + k]
+        countdown -= 1
+        if countdown == 0:
+            countdown = record_every
+            _closure(MS, ST, LS, nf, nm)
+            for k in range(W):
+                if LS[ALIVE_ * W + k] != 0.0 and not LS[CLOS_ * W + k] <= DIVERGED_CLOSURE:  # NaN too: failed
+                    LS[DIVT_ * W + k] = t
+                    _emit(k, lo, n_designs, MS, ST, LS, nf, nm, two, scalars, M, v_min, v_end)
+                    LS[ALIVE_ * W + k] = 0.0
+                    n_alive -= 1
+            if n_alive == 0:
+                break
+            if kept:
+                _record(step // record_every, MS, LS, lo, n_designs, keep, acc_out)
+    for k in range(W):
+        if LS[ALIVE_ * W + k] != 0.0:
+            _emit(k, lo, n_designs, MS, ST, LS, nf, nm, two, scalars, M, v_min, v_end)
+
+
+@compiled_only
+def _rare_lanes(Q, ST, MS, j, r, fr, unloading, two_way, inv_vs, inv_dt, t):
+    """Step member j again in each lane its vector loop flagged rare, with `lms.model.kernel.member_step`."""
+    W = _U
+    q, s, xr, xf = _bases(j, r, fr)
+    for k in range(W):
+        if ST[s + RARE_ * W + k] != 0.0:
+            p = (Q[q + C * W + k], Q[q + DP * W + k], Q[q + DS * W + k], Q[q + L * W + k], Q[q + FP * W + k],
+                 Q[q + FS * W + k], Q[q + K * W + k], Q[q + FB * W + k], Q[q + KB * W + k], Q[q + KUB * W + k],
+                 Q[q + TWO * W + k], Q[q + STACK * W + k], Q[q + Z2S * W + k], Q[q + KS * W + k],
+                 Q[q + YB * W + k], Q[q + INVK * W + k])
+            d1 = MS[xr + k] - MS[xf + k] - Q[q + C * W + k]
+            dm0 = ST[s + DMAX_ * W + k]
+            force, zc, zt, w, wb, rare = member_step(d1, p, ST[s + D_ * W + k], ST[s + F_ * W + k], dm0,
+                                                     ST[s + ZC_ * W + k], ST[s + ZT_ * W + k], unloading, two_way,
+                                                     inv_vs, inv_dt)
+            ST[s + D_ * W + k] = d1
+            ST[s + F_ * W + k] = force
+            ST[s + DMAX_ * W + k] = d1 if d1 > dm0 else dm0
+            ST[s + ZC_ * W + k] = zc
+            ST[s + ZT_ * W + k] = zt
+            ST[s + WK_ * W + k] += w
+            ST[s + WB_ * W + k] += wb
+            two = Q[q + TWO * W + k] > 0.0
+            reach = abs(d1) if two else d1
+            if two and reach > ST[s + MXR_ * W + k]:
+                ST[s + MXR_ * W + k] = reach
+            # a member is consumed the first step it passes L: a step that crosses L is a rare one
+            if rare and reach > Q[q + L * W + k] and np.isnan(ST[s + CONS_ * W + k]):
+                ST[s + CONS_ * W + k] = t
+
+
+@compiled_only
+def _closure(MS, ST, LS, nf, nm):
+    """Fold every lane's energy ledger and least work, as `lms.model.kernel._closure` does."""
+    W = _U
+    for k in range(W):
+        LS[TOT_ * W + k] = LS[CONT_ * W + k]
+        LS[BAD_ * W + k] = 0.0
+    for i in range(nf):
+        m = np.uint64(i * N_MASS_ROWS * LANES)
+        for k in range(W):
+            vi = MS[m + V_ * W + k]
+            ke = 0.5 * vi * vi / MS[m + IM_ * W + k]
+            LS[TOT_ * W + k] += ke
+            LS[BAD_ * W + k] = 1.0 if ke > (1.0 + DIVERGED_CLOSURE) * LS[E0_ * W + k] else LS[BAD_ * W + k]
+    for j in range(nm):
+        s = np.uint64(j * N_ROWS * LANES)
+        for k in range(W):
+            wj = ST[s + WK_ * W + k]
+            LS[TOT_ * W + k] += wj
+            wmin = ST[s + WMIN_ * W + k]
+            ST[s + WMIN_ * W + k] = wj if (wj < wmin and LS[BAD_ * W + k] == 0.0) else wmin
+    for k in range(W):
+        e = LS[E0_ * W + k]
+        err = abs(e - LS[TOT_ * W + k]) / e
+        closure = LS[CLOS_ * W + k]
+        folded = err if not err <= closure else closure
+        LS[CLOS_ * W + k] = np.inf if LS[BAD_ * W + k] != 0.0 else folded
+
+
+@compiled_only
+def _bases(j, r, fr):
+    """Where member j's parameters and rows start, and the positions of its rear and front masses."""
+    if _COMPILED:
+        inline_into_callers()
+    return (np.uint64(j * N_PARAMS * LANES), np.uint64(j * N_ROWS * LANES),
+            np.uint64(r * N_MASS_ROWS * LANES) + X_ * _U, np.uint64(fr * N_MASS_ROWS * LANES) + X_ * _U)
+
+
+@compiled_only
+def _book(ST, s, k, d0, f0, dm0, d1, force, work, beyond, rare, two, reach):
+    """Commit a member's step in lane k; 1 if it is rare, else 0.
+
+    A rare lane keeps its state of before the step (`_rare_lanes` steps it again); any other takes
+    the new state, adds the step's work and folds the reach.
+    two : the member is two-way (a one-way member's reach is its largest deformation, kept in DMAX_).
+    """
+    if _COMPILED:
+        inline_into_callers()
+    W = _U
+    # every new value computed before the selects: a select between loaded and computed values keeps
+    # the rows contiguous (a sum inside a select's arm had made LLVM scatter the store)
+    wk = ST[s + WK_ * W + k]
+    wb = ST[s + WB_ * W + k]
+    added = wk + work
+    added_beyond = wb + beyond
+    dm1 = d1 if d1 > dm0 else dm0
+    ST[s + D_ * W + k] = d0 if rare else d1
+    ST[s + F_ * W + k] = f0 if rare else force
+    ST[s + DMAX_ * W + k] = dm0 if rare else dm1
+    ST[s + WK_ * W + k] = wk if rare else added
+    ST[s + WB_ * W + k] = wb if rare else added_beyond
+    if two:
+        mxr = ST[s + MXR_ * W + k]
+        folded = reach if reach > mxr else mxr
+        ST[s + MXR_ * W + k] = mxr if rare else folded
+    ST[s + RARE_ * W + k] = 1.0 if rare else 0.0
+    return 1 if rare else 0
+
+
+@compiled_only
+def _one_way_lanes(Q, ST, MS, j, r, fr, unloading, inv_vs, inv_dt):
+    """`lms.model.kernel.one_way_common` of member j in every lane: its new state, work, beyond-L work, rare."""
+    if _COMPILED:
+        inline_into_callers()
+        _wide_vectors()
+    W = _U
+    q, s, xr, xf = _bases(j, r, fr)
+    elastic = unloading == ELASTIC
+    sign_law = unloading == PAPER_SIGN
+    n_rare = 0
+    for k in range(W):
+        dp, ds, l, fp, fs = Q[q + DP * W + k], Q[q + DS * W + k], Q[q + L * W + k], Q[q + FP * W + k], Q[q + FS * W + k]
+        kk, fb, kb, kub, z2s = Q[q + K * W + k], Q[q + FB * W + k], Q[q + KB * W + k], Q[q + KUB * W + k], \
+            Q[q + Z2S * W + k]
+        stack = Q[q + STACK * W + k] > 0.0
+        d1 = MS[xr + k] - MS[xf + k] - Q[q + C * W + k]
+        d0 = ST[s + D_ * W + k]
+        f0 = ST[s + F_ * W + k]
+        dm0 = ST[s + DMAX_ * W + k]
+        rt = (d1 - d0) * inv_dt
+        dm = min(dm0, l) if stack else dm0
+        loading = d1 >= dm
+        # one envelope a lane: at d on the envelope and under the sign law, at the largest d below it
+        env = _env(d1 if (loading or sign_law) else dm, dp, ds, l, fp, fs, kk, fb, kb, z2s)
+        # paper-sign: elastic below delta_p, the bottoming law beyond L, the saturated sign between
+        sign = min(1.0, max(-1.0, rt * inv_vs)) * env
+        sign = max(0.0, fb + kb * (d1 - l)) if d1 > l else sign
+        sign = kk * d1 if d1 <= dp else sign
+        sign = 0.0 if d1 <= 0.0 else sign
+        # elastic and rigid unloading below the largest deformation
+        ku = kk if dm <= l else kub
+        below_elastic = max(0.0, env - ku * (dm - d1))
+        below_rigid = max(0.0, kk * d1) if dm <= dp else 0.0
+        force = env if loading else (below_elastic if elastic else below_rigid)
+        force = sign if sign_law else force
+        force = fb + kb * (d1 - l) if (stack and d1 > l) else force
+        work = 0.5 * (f0 + force) * (d1 - d0)
+        out_old = d0 > l
+        out_new = d1 > l
+        rare = ((f0 == 0.0) != (force == 0.0)) or (out_old != out_new) or (stack and (out_old or out_new))
+        n_rare += _book(ST, s, k, d0, f0, dm0, d1, force, work, work if (out_old and out_new) else 0.0, rare,
+                        np.bool_(False), d1)
+    return n_rare
+
+
+@compiled_only
+def _prandtl_lanes(Q, ST, MS, j, r, fr):
+    """`lms.model.kernel.prandtl_step` and the beyond-L split of member j in every lane."""
+    if _COMPILED:
+        inline_into_callers()
+        _wide_vectors()
+    W = _U
+    q, s, xr, xf = _bases(j, r, fr)
+    n_rare = 0
+    for k in range(W):
+        dp, ds, l, fp, fs = Q[q + DP * W + k], Q[q + DS * W + k], Q[q + L * W + k], Q[q + FP * W + k], Q[q + FS * W + k]
+        kk, fb, kb, z2s = Q[q + K * W + k], Q[q + FB * W + k], Q[q + KB * W + k], Q[q + Z2S * W + k]
+        ks, yb, invk = Q[q + KS * W + k], Q[q + YB * W + k], Q[q + INVK * W + k]
+        d1 = MS[xr + k] - MS[xf + k] - Q[q + C * W + k]
+        d0 = ST[s + D_ * W + k]
+        f0 = ST[s + F_ * W + k]
+        dm0 = ST[s + DMAX_ * W + k]
+        z_c = ST[s + ZC_ * W + k]
+        z_t = ST[s + ZT_ * W + k]
+        bottom_old = _bottom(d0, ks, l)
+        trial = f0 - bottom_old + kk * (d1 - d0)
+        spring = _bottom(d1, ks, l)
+        # only the bound on the trial's side can cut it: one envelope a lane
+        excursion = d1 - z_t if trial >= 0.0 else z_c - d1
+        bound = _env(excursion, dp, ds, l, fp, fs, kk, fb, kb, z2s) if excursion <= l else yb
+        upper = bound if excursion > 0.0 else 0.0
+        lower = -bound if excursion > 0.0 else 0.0
+        compressive = trial >= 0.0 and trial > upper
+        tensile = trial < 0.0 and trial < lower
+        force = upper + spring if compressive else (lower + spring if tensile else trial + spring)
+        e_old = max(abs(d0) - l, 0.0)
+        e_new = max(abs(d1) - l, 0.0)
+        work = 0.5 * ks * (e_new * e_new - e_old * e_old)
+        fp_old = f0 - bottom_old
+        fpl = force - spring
+        stored = work + 0.5 * (fpl * fpl - fp_old * fp_old) * invk
+        z_new = d1 - fpl * invk
+        moved = stored + 0.5 * (fp_old + fpl) * (z_new - (d0 - fp_old * invk))
+        elastic_part = kk > 0.0
+        yielded = elastic_part and (compressive or tensile)
+        work = (moved if yielded else stored) if elastic_part else work
+        out_old = abs(d0) > l
+        out_new = abs(d1) > l
+        same_side = d0 * d1 > 0.0
+        rare = (out_old != out_new) or (out_old and out_new and not same_side)
+        ST[s + ZC_ * W + k] = z_new if (yielded and compressive and not rare) else z_c
+        ST[s + ZT_ * W + k] = z_new if (yielded and tensile and not rare) else z_t
+        n_rare += _book(ST, s, k, d0, f0, dm0, d1, force, work, work if (out_old and out_new and same_side) else 0.0,
+                        rare, np.bool_(True), abs(d1))
+    return n_rare
+
+
+@compiled_only
+def _clipped_lanes(Q, ST, MS, j, r, fr):
+    """The common part of `lms.model.kernel.clipped_step` and the beyond-L split of member j in every lane."""
+    if _COMPILED:
+        inline_into_callers()
+        _wide_vectors()
+    W = _U
+    q, s, xr, xf = _bases(j, r, fr)
+    n_rare = 0
+    for k in range(W):
+        dp, ds, l, fp, fs = Q[q + DP * W + k], Q[q + DS * W + k], Q[q + L * W + k], Q[q + FP * W + k], Q[q + FS * W + k]
+        kk, fb, kb, kub, z2s = Q[q + K * W + k], Q[q + FB * W + k], Q[q + KB * W + k], Q[q + KUB * W + k], \
+            Q[q + Z2S * W + k]
+        d1 = MS[xr + k] - MS[xf + k] - Q[q + C * W + k]
+        d0 = ST[s + D_ * W + k]
+        f0 = ST[s + F_ * W + k]
+        dm0 = ST[s + DMAX_ * W + k]
+        trial = f0 + _g(d1, kk, l, kub) - _g(d0, kk, l, kub)
+        # the envelope on the side d is on: F_env(d) above zero, -F_env(-d) below
+        bound = _env(abs(d1), dp, ds, l, fp, fs, kk, fb, kb, z2s)
+        upper = bound if d1 > 0.0 else 0.0
+        lower = -bound if d1 < 0.0 else 0.0
+        force = min(max(trial, lower), upper)
+        step = d1 - d0
+        work = f0 * step + _h(d1, kk, l, kub) - _h(d0, kk, l, kub) - _g(d0, kk, l, kub) * step
+        out_old = abs(d0) > l
+        out_new = abs(d1) > l
+        same_side = d0 * d1 > 0.0
+        rare = (not (lower < trial < upper)) or (out_old != out_new) or (out_old and out_new and not same_side)
+        n_rare += _book(ST, s, k, d0, f0, dm0, d1, force, work, work if (out_old and out_new and same_side) else 0.0,
+                        rare, np.bool_(True), abs(d1))
+    return n_rare
+
+
+@compiled_only
+def _emit(k, lo, n_designs, MS, ST, LS, nf, nm, two, scalars, M, v_min, v_end):
+    """Write lane k's summary into the batch's outputs (nothing for a lane that only fills a block)."""
+    W = _U
+    i_design = lo + np.int64(k)
+    if i_design >= n_designs:
+        return
+    ke = 0.0
+    for i in range(nf):
+        m = np.uint64(i * N_MASS_ROWS * LANES)
+        vi = MS[m + V_ * W + k]
+        ke += 0.5 * vi * vi / MS[m + IM_ * W + k]
+        v_end[i_design, i] = vi
+        v_min[i_design, i] = MS[m + VMIN_ * W + k]
+    scalars[i_design, PEAK_G] = LS[PEAK_ * W + k]
+    scalars[i_design, PEAK_T] = LS[PEAKT_ * W + k]
+    scalars[i_design, STOP_T] = LS[STOPT_ * W + k]
+    scalars[i_design, KE_END] = ke
+    scalars[i_design, CLOSURE_MAX] = LS[CLOS_ * W + k]
+    scalars[i_design, DIVERGED_T] = LS[DIVT_ * W + k]
+    for j in range(nm):
+        s = np.uint64(j * N_ROWS * LANES)
+        M[i_design, j, MAX_D] = ST[s + DMAX_ * W + k]
+        M[i_design, j, MAX_REACH] = ST[s + (MXR_ if two[j] else DMAX_) * W + k]
+        M[i_design, j, CONSUMED_T] = ST[s + CONS_ * W + k]
+        M[i_design, j, WORK_END] = ST[s + WK_ * W + k]
+        M[i_design, j, WORK_BEYOND_END] = ST[s + WB_ * W + k]
+        M[i_design, j, WORK_MIN] = ST[s + WMIN_ * W + k]
+
+
+@compiled_only
+def _record(row, MS, LS, lo, n_designs, keep, acc_out):
+    """Write one history row: the kept accelerations of every live lane."""
+    W = _U
+    for k in range(W):
+        i_design = lo + np.int64(k)
+        if LS[ALIVE_ * W + k] != 0.0 and i_design < n_designs:
+            for c in range(keep.shape[0]):
+                acc_out[i_design, row, c] = MS[np.uint64(keep[c] * N_MASS_ROWS * LANES) + A_ * W + k]
+
+
+@njit(cache=True, error_model="numpy", parallel=True, no_cfunc_wrapper=True)
+def run_lanes(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, inv_vs, dt, n_steps,
+              record_every, keep, acc_out, scalars, M, v_min, v_end):
+    """Many designs of one topology, `LANES` at a time on each thread: `lms.model.kernel.run_single` for each.
+
+    P : (n_designs, n_members, N_PARAMS) member tables; inv_mass : (n_designs, n_free);
+    v0, e0, contact : (n_designs,); the outputs carry a leading design axis. keep : indices of the
+    moving masses whose recorded acceleration to keep in acc_out
+    (n_designs, n_steps // record_every + 1, len(keep)) [m/s^2], filled in by the caller with NaN
+    (rows after a divergence stay so); an empty keep keeps none. Every design's numbers equal its
+    `run_single` bit for bit.
+    """
+    n_designs = P.shape[0]
+    n_blocks = (n_designs + LANES - 1) // LANES
+    for b in prange(n_blocks):
+        _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, inv_vs, dt, n_steps,
+               record_every, b * LANES, keep, acc_out, scalars, M, v_min, v_end)

@@ -1,0 +1,53 @@
+"""The layouts of the arrays the kernel reads and writes: column indices and option codes.
+
+Kept apart from `lms.model.kernel` so that the code building and reading those arrays (`lms.model.simulate`,
+`lms.model.result`) needs neither numba nor a compile until a crash is actually integrated.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+G = 9.80665  # standard gravity [m/s^2]
+
+# Columns of the member parameter table P[j, :]: clearance, delta_p, delta_s, L, F_p, F_s, k, the law
+# beyond L (F_B + K_B (d - L)), the unloading slope beyond L, two-way flag, solid-stack flag; then the
+# derived ones, so that the hot loop divides by nothing: the Z2 slope, a Prandtl member's bottoming
+# spring and its yield bound beyond L, and 1 / k (0 where k = 0).
+C, DP, DS, L, FP, FS, K, FB, KB, KUB, TWO, STACK, Z2S, KS, YB, INVK = range(16)
+N_PARAMS = 16
+
+# Option codes
+ELASTIC, RIGID, PAPER_SIGN = 0, 1, 2
+UNLOADING_CODES = {"elastic": ELASTIC, "rigid": RIGID, "paper-sign": PAPER_SIGN}
+PRANDTL, CLIPPED = 0, 1
+TWO_WAY_CODES = {"prandtl": PRANDTL, "clipped": CLIPPED}
+
+# Summary layout of the scalar outputs; DIVERGED_T is the time the run was stopped because its
+# energy ledger went non-finite or off by more than DIVERGED_CLOSURE of E0 (NaN if it ran through).
+PEAK_G, PEAK_T, STOP_T, KE_END, CLOSURE_MAX, DIVERGED_T, N_SCALARS = 0, 1, 2, 3, 4, 5, 6
+DIVERGED_CLOSURE = 0.01
+
+# Per-member summary columns M[j, :]: largest deformation, largest |d| (one-way: largest d),
+# first time |d| (one-way: d) passes L (NaN if never; 0 for a member that starts beyond it), work
+# at the end, work beyond L at the end, least work.
+MAX_D, MAX_REACH, CONSUMED_T, WORK_END, WORK_BEYOND_END, WORK_MIN = range(6)
+N_MEMBER_SUMMARY = 6
+
+
+def derive(P):
+    """Fill the derived columns Z2S, KS, YB, INVK of member tables whose first 12 columns are set.
+
+    P : (..., n_members, N_PARAMS), one table or a stack of them; filled in place and returned.
+    """
+    span = P[..., DS] - P[..., DP]
+    P[..., Z2S] = np.where(span > 0.0, (P[..., FS] - P[..., FP]) / np.where(span > 0.0, span, 1.0), 0.0)
+    # Beyond L a Prandtl member's plastic part holds F_B (or, on a solid stack, stays elastic with
+    # slope k), so its reversible spring adds what makes the total the envelope F_B + K_B (|d| - L).
+    stack = P[..., STACK] > 0.0
+    P[..., KS] = np.where(stack, np.maximum(0.0, P[..., KB] - P[..., K]), P[..., KB])
+    P[..., YB] = np.where(stack, np.inf, P[..., FB])
+    # 1 / k where it is a number (a subnormal k, from a lambda like 5e-324, counts as none)
+    with np.errstate(divide="ignore", over="ignore"):
+        inverse = 1.0 / np.where(P[..., K] > 0.0, P[..., K], np.inf)
+    P[..., INVK] = np.where(np.isfinite(inverse), inverse, 0.0)
+    return P
