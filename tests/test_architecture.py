@@ -1,0 +1,88 @@
+"""The package's layers and cycles, as import-linter contracts (pyproject.toml, [tool.importlinter]).
+
+The model, the crash tests, the studies and the views import one way: the command line on the views,
+the views on the studies and crash tests, those on the model; the utilities (files, JSON, provenance)
+on nothing of the package; and no module of a subpackage imports itself round a cycle. Each contract
+is shown to catch what it forbids by planting that import in a copy of the package.
+"""
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+LINT = Path(sys.executable).parent / "lint-imports"
+
+
+def _lint(where):
+    """lint-imports on a checkout folder: (exit code, output)."""
+    done = subprocess.run([str(LINT), "--no-cache", "--no-logo"], cwd=where, capture_output=True, text=True,
+                          env={"PATH": str(LINT.parent), "PYTHONPATH": str(where)}, timeout=300)
+    return done.returncode, done.stdout + done.stderr
+
+
+def test_the_package_keeps_its_import_contracts():
+    code, out = _lint(ROOT)
+    assert code == 0, out
+    assert "Contracts: 3 kept, 0 broken." in out, out
+
+
+@pytest.fixture
+def copy(tmp_path):
+    """The package and its contracts, without the data, in a folder of their own."""
+    shutil.copytree(ROOT / "lms", tmp_path / "lms", ignore=shutil.ignore_patterns("__pycache__", "data"))
+    shutil.copy(ROOT / "pyproject.toml", tmp_path / "pyproject.toml")
+    return tmp_path
+
+
+PLANTED = {
+    # the model drawing its own figures: an upward import
+    "upward": ("lms/model/result.py", "from lms.views import plots", "The layers", "lms.model.result -> lms.views.plots"),
+    # the crash tests and the studies are siblings of one layer that know nothing of each other
+    "sideways": ("lms/crashtests/rating.py", "from lms.studies import search", "The layers",
+                 "lms.crashtests.rating -> lms.studies.search"),
+    # a utility reaching into a layer
+    "utility": ("lms/files.py", "from lms.model import design", "The utilities", "lms.files -> lms.model.design"),
+    # the rating importing the fit that imports it: a cycle inside one subpackage
+    "cycle": ("lms/crashtests/rating.py", "from lms.crashtests import fit", "No cycles", ".rating -> .fit"),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(PLANTED))
+def test_a_planted_import_breaks_its_contract(copy, kind):
+    path, line, contract, named = PLANTED[kind]
+    module = copy / path
+    module.write_text(module.read_text(encoding="utf-8") + f"\n{line}  # planted\n", encoding="utf-8")
+    code, out = _lint(copy)
+    assert code != 0, out
+    broken = [block for block in out.split("\n\n") if contract in block and "BROKEN" in block]
+    assert broken, out
+    assert named in out, out
+    assert "Contracts: 2 kept, 1 broken." in out, out
+
+
+def test_help_lists_the_public_api_by_subpackage():
+    # every name lms exports is listed in its docstring under the subpackage it comes from (`help(lms)`
+    # prints the docstring), and is that subpackage's object
+    import importlib
+    import pkgutil
+    import re
+
+    import lms
+
+    listed = {}
+    for package, names in re.findall(r"^(lms\.\w+): .*\n((?:    .*\n)+)", lms.__doc__, flags=re.M):
+        for name in re.findall(r"\b[A-Za-z_]\w*\b", names):
+            listed.setdefault(name, package)
+    assert set(listed.values()) == {"lms.model", "lms.crashtests", "lms.studies", "lms.views"}
+    for name in lms.__all__:
+        assert name in listed, f"lms.{name} is exported but not listed in lms's docstring"
+        package = importlib.import_module(listed[name])
+        homes = [m.name for m in pkgutil.walk_packages(package.__path__, package.__name__ + ".")
+                 if getattr(importlib.import_module(m.name), name, None) is getattr(lms, name)]
+        assert homes, f"lms.{name} is listed under {listed[name]}, which has no such object"
+    done = subprocess.run([sys.executable, "-c", "import lms; help(lms)"], capture_output=True, text=True,
+                          env={"PAGER": "cat", "PATH": "/usr/bin:/bin"}, timeout=120)
+    assert done.returncode == 0 and "lms.crashtests: real crash tests" in done.stdout, done.stderr
