@@ -1,7 +1,7 @@
 """The members' own limits, as violations a search or a fit ranks designs by.
 
 A lumped member is only a model of its part while it stays inside itself: every member's largest
-|d| / L at most ``max_crush_ratio`` (1: nothing crushed past its crushable length) and the work
+``|d| / L`` at most ``max_crush_ratio`` (1: nothing crushed past its crushable length) and the work
 done beyond the crush lengths at most ``beyond_length_max`` of E0. `member_violations` measures
 how far each row of a `lms.simulate_batch` frame breaks them; a search
 (`lms.studies.search`) and a fit (`lms.crashtests.fit`) weigh them with `PENALTY` and `CAP`.

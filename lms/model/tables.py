@@ -75,13 +75,12 @@ def verlet_slopes(P):
 # The Member fields the member table is built from, in lms.Member's validation order.
 MEMBER_FIELDS = ("crush_length_m", "p", "q", "s", "energy_index", "clearance_m")
 
-
+# The rule of each of them (lms.model.design's), and each rule applied to an array at once.
 MEMBER_RULES = {"crush_length_m": _design.positive, "p": _design.unit_interval_open_left,
                 "q": _design.unit_interval_open_left, "s": _design.positive, "energy_index": _design.unit_interval,
                 "clearance_m": _design.non_negative}
 
-
-VECTOR_RULES = {
+_VECTOR_RULES = {
     _design.positive: lambda v: np.isfinite(v) & (v > 0),
     _design.non_negative: lambda v: np.isfinite(v) & (v >= 0),
     _design.unit_interval_open_left: lambda v: np.isfinite(v) & (v > 0) & (v <= 1),
@@ -91,7 +90,23 @@ VECTOR_RULES = {
 
 @dataclass
 class Batch:
-    """The swept designs of a sample as arrays: member fields (n, n_members), masses (n, n_masses)."""
+    """Designs of one topology as arrays: what a batch, a sweep or a fit's search runs without a Design each.
+
+    Attributes
+    ----------
+    members : dict
+        ``{field: (n, n_members) array}`` for each of `MEMBER_FIELDS` (units as on `lms.Member`).
+    mass : numpy.ndarray
+        (n, n_masses) masses, every mass of the design (those at the barrier too). [kg]
+    v0 : numpy.ndarray
+        (n,) impact speeds. [m/s]
+    gamma : numpy.ndarray
+        (n,) tolerance factors.
+    reasons : list of str
+        Per design, the rules it breaks (`design_problems`), "" if none.
+    valid : numpy.ndarray
+        (n,) True where `reasons` is empty.
+    """
 
     members: dict
     mass: np.ndarray
@@ -129,13 +144,13 @@ def design_problems(base, members, mass, v0, gamma):
 
     for c, m in enumerate(base.masses):
         expected = _design.positive(float("nan"))
-        flag(~VECTOR_RULES[_design.positive](mass[:, c]),
+        flag(~_VECTOR_RULES[_design.positive](mass[:, c]),
              lambda i, c=c, m=m, e=expected: f"Mass {m.id!r}: mass_kg = {float(mass[i, c])!r}, expected {e}")
     ranges_ok = np.ones((n, len(base.members)), dtype=bool)
     for j, m in enumerate(base.members):
         for field in MEMBER_FIELDS:
             rule = MEMBER_RULES[field]
-            good = VECTOR_RULES[rule](members[field][:, j])
+            good = _VECTOR_RULES[rule](members[field][:, j])
             if field in ("crush_length_m", "p", "q", "s"):
                 ranges_ok[:, j] &= good
             flag(~good, lambda i, j=j, m=m, f=field, e=rule(float("nan")):
@@ -148,7 +163,7 @@ def design_problems(base, members, mass, v0, gamma):
                 value = float(members[name][i, j])
                 reasons[i].append(f"member {m.id!r}: {name} = {value!r}, expected {expected}")
     for field, values in (("v0_mps", v0), ("gamma", gamma)):
-        flag(~VECTOR_RULES[_design.positive](values), lambda i, f=field, v=values:
+        flag(~_VECTOR_RULES[_design.positive](values), lambda i, f=field, v=values:
              f"Design 'Design': {f} = {float(v[i])!r}, expected {_design.positive(float('nan'))}")
     return ["; ".join(r) for r in reasons]
 

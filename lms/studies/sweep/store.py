@@ -61,6 +61,7 @@ def read_sweep(path, columns=None):
 
 
 def new_manifest(space, n, seed, sampler, chunk, options):
+    """The definition of a new sweep, as ``_manifest.json`` holds it (`RESUME_KEYS` and what describes it)."""
     return {
         "format": FORMAT,
         "space_file": space.path,
@@ -118,16 +119,19 @@ def read_manifest(out):
 
 
 def write_json(path, data):
+    """Write `data` as JSON to `path` atomically (a temporary file renamed into place)."""
     from lms.files import write_atomic
 
     write_atomic(path, lambda tmp: Path(tmp).write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8"))
 
 
 def part_path(out, k):
+    """The part file of chunk k in the sweep folder `out`."""
     return Path(out) / f"part-{k:06d}.parquet"
 
 
 def chunk_rows(k, chunk, n):
+    """How many of the `n` samples chunk k of `chunk` holds (the last one may hold fewer)."""
     return min(n, (k + 1) * chunk) - k * chunk
 
 
