@@ -13,7 +13,7 @@ booked instead, so that work never falls below zero.
 That closure is bookkeeping, not proof of the laws: it holds whatever force
 law the steps use. The laws are proven by the hand-derived tests in
 ``tests/test_laws.py`` and by the independent integration of
-`lms.reference`.
+``tests/oracle.py``.
 
 Each member's work is also split into the part done while |d| <= L and the
 part done beyond its crushable length L (zone 4); the step that crosses L is

@@ -44,7 +44,7 @@ def member_table(design, options, tuning=None):
 # Steps per radian of the fastest solid-stack oscillation that `check_step` asks for. A stack rings
 # at several hundred Hz and the phase at which it lets go decides the late energies, which converge
 # slowly: at 180 steps per radian every member's energy agrees with the RK4 integration of
-# lms.reference at 2 us to 0.005 E0 (tests/test_reference.py), at 25 it does not; against a 0.15 us
+# tests/oracle.py at 2 us to 0.005 E0 (tests/test_reference.py), at 25 it does not; against a 0.15 us
 # run the end kinetic energy in reversed mode is still 0.006 E0 off.
 STACK_STEPS_PER_RADIAN = 180.0
 

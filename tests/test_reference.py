@@ -1,19 +1,25 @@
-"""The compiled kernel against integrations written apart from it (lms.reference).
+"""The compiled kernel against integrations written apart from it (tests/oracle.py).
 
 The fixed-step RK4 integration handles every option, rigid unloading's jumps and the solid stack
 included, so the default reading is cross-checked in both modes, and so is every other combination;
 nothing is skipped. The adaptive solve_ivp path cross-checks the options whose forces are continuous.
+The oracle tunes the members itself, from the energy indices: its tuning agrees with `lms.tune`, and
+a wrong reading of eq. 21 planted in `lms.tuning` fails the cross-check.
 """
 import dataclasses
+import importlib
 import itertools
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import lms
 from lms.options import TWO_WAY
-from lms.reference import simulate_fixed_step, simulate_reference
 from lms.simulate import largest_step
+from oracle import simulate_fixed_step, simulate_reference, tuning
 
 MODES = ("normal", "reversed")
 COMBOS = list(itertools.product(lms.UNLOADING, lms.BOTTOMING, TWO_WAY))
@@ -78,6 +84,10 @@ def test_kernel_matches_solve_ivp(dataset, mode, unloading, bottoming, two_way):
     # (millions of evaluations), which is what the fixed-step path above is for.
     design = dataset.design(mode)
     options = lms.Options(unloading=unloading, bottoming=bottoming, two_way=two_way)
+    assert_kernel_matches_solve_ivp(design, options)
+
+
+def assert_kernel_matches_solve_ivp(design, options):
     ref = simulate_reference(design, options)
     kern = lms.simulate(design, options).history  # sampled every 10 steps, like ref
     assert np.allclose(kern["t_s"], ref["t_s"], atol=1e-12)
@@ -90,3 +100,49 @@ def test_kernel_matches_solve_ivp(dataset, mode, unloading, bottoming, two_way):
     peak_kernel = (-kern["a_body_mps2"] / 9.80665).max()
     peak_ref = (-ref["a_body_mps2"] / 9.80665).max()
     assert peak_kernel == pytest.approx(peak_ref, rel=2e-3)
+
+
+def test_the_oracle_imports_nothing_of_lms():
+    # it reads a design and options as containers; its tuning, incidence and laws are its own code
+    code = "import sys, oracle; print(sorted(m for m in sys.modules if m == 'lms' or m.startswith('lms.')))"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                          cwd=Path(__file__).resolve().parent)
+    assert done.stdout.strip() == "[]", done.stdout
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_the_oracle_tunes_the_members_as_lms_does(dataset, mode):
+    # two readings of eqs. 18-22 written apart: lms.tuning's closed form of F_s (eq. 21), the
+    # oracle's area under the envelope (eq. 19)
+    assert_oracle_tunes_as_lms(dataset.design(mode))
+
+
+def assert_oracle_tunes_as_lms(design):
+    mine, theirs = tuning(design), lms.tune(design)
+    for key in ("steady_force_n", "peak_force_n", "stiffness_npm", "capacity_j"):
+        np.testing.assert_allclose(mine[key], getattr(theirs, key), rtol=1e-12, atol=0, err_msg=key)
+
+
+# Plausible wrong readings of eq. 21, F_s = gamma lambda m V0^2 / (L [q (s - 1) - p + 2]), each in
+# the signature of lms.tuning.steady_force
+MISREADINGS = {
+    # the bracket's -p read as +p
+    "bracket_plus_p": lambda lam, length, p, q, s, m, v0, gamma=1.0: gamma * lam * m * v0**2 / (
+        length * (q * (s - 1.0) + p + 2.0)),
+    # the 1/2 of E = 1/2 gamma m V0^2 taken twice
+    "half_taken_twice": lambda lam, length, p, q, s, m, v0, gamma=1.0: 0.5 * gamma * lam * m * v0**2 / (
+        length * (q * (s - 1.0) - p + 2.0)),
+}
+
+
+@pytest.mark.parametrize("misreading", sorted(MISREADINGS))
+def test_a_wrong_reading_of_the_tuning_fails_the_cross_check(dataset, monkeypatch, misreading):
+    # planted in lms.tuning, the wrong reading reaches the kernel; the oracle, which tunes the
+    # members itself, does not read it, so the kernel no longer matches the oracle
+    design = dataset.design("normal")
+    options = lms.Options(unloading="elastic", bottoming="elastic", two_way="prandtl")
+    monkeypatch.setattr(importlib.import_module("lms.tuning"), "steady_force", MISREADINGS[misreading])
+    with pytest.raises(AssertionError, match="steady_force_n"):
+        assert_oracle_tunes_as_lms(design)
+    with pytest.raises(AssertionError):
+        assert_kernel_matches_solve_ivp(design, options)
