@@ -1,7 +1,8 @@
 """Two builds of the single-run kernel side by side in one process: this version against another.
 
 `lms/kernel.py` and another version of it (`--source-a FILE`, an older one from `git show`) are loaded
-as modules of their own (numba's disk cache off, so both compile here). `run_single` of each runs
+as modules of their own with the package's `lms/laws.py` (numba's disk cache off, so both compile
+here: `benchmarks/builds.py`; a version from before `lms.laws` is self-contained). `run_single` of each runs
 the paper's normal design, summary only, in interleaved rounds (alternating who goes first); the
 outputs must be equal bit for bit; it prints the medians in ns a step and A / B (above 1 when B, the
 package's, is faster). The README's single-run comparisons come from this script.
@@ -9,7 +10,6 @@ package's, is faster). The README's single-run comparisons come from this script
 Usage: python benchmarks/kernel_ab.py --source-a FILE [--unloading elastic] [--rounds 30] [--json FILE]
 """
 import argparse
-import importlib.util
 import statistics
 import sys
 import time
@@ -23,16 +23,15 @@ from lms.simulate import member_table
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import builds  # noqa: E402
 import record  # noqa: E402
 
 
 def build(name, path):
-    """A kernel.py as a module of its own, compiled in this process."""
-    source = Path(path).read_text().replace("cache=True", "cache=False")
-    source = source.replace("from .layout import", "from lms.layout import")
-    module = importlib.util.module_from_spec(importlib.util.spec_from_loader(name, loader=None))
-    exec(compile(source, f"<{name}>", "exec"), module.__dict__)
-    return module
+    """A kernel.py, with the package's laws.py it imports, as modules of their own, compiled in this process."""
+    sources = builds.package_sources(kernel=path)
+    del sources["lanes"]
+    return builds.build(name, sources)["kernel"]
 
 
 def main():

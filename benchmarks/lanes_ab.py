@@ -3,18 +3,20 @@
 `lms/lanes.py` is loaded twice as modules of their own (numba's disk cache off, so each compiles
 here): build A with `--lanes-a` designs a block, build B with `--lanes-b`, B optionally compiled with
 LLVM told to use `--width-b` doubles a vector (`-force-vector-width`; 0 leaves LLVM's choice).
-`--source-a FILE` builds A from another version of the file (an older one, from `git show`). Both
+`--source-a FILE` builds A from another version of the file (an older one, from `git show`), with
+`--kernel-a FILE` the kernel.py it imports (default: the package's; give the same version's, as
+`git show` writes it, when its lanes.py needs that kernel). Each build compiles its own copies of
+laws.py, kernel.py and lanes.py (`benchmarks/builds.py`). Both
 run the same designs in interleaved rounds; the outputs must be equal bit for bit; it prints the
 medians and their ratio. The README's block-size comparisons (16, 24, 32, 64 lanes) and its
 8-wide-vector figures come from this script.
 
-Usage: python benchmarks/lanes_ab.py [--lanes-a 16] [--lanes-b 32] [--width-b 0] [--source-a FILE]
+Usage: python benchmarks/lanes_ab.py [--lanes-a 16] [--lanes-b 32] [--width-b 0] [--source-a FILE] [--kernel-a FILE]
        [--designs 512] [--rounds 10] [--unloading elastic] [--bottoming B] [--two-way T] [--json FILE]
 """
 import argparse
 import dataclasses
 import importlib
-import importlib.util
 import statistics
 import sys
 import time
@@ -25,6 +27,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import builds  # noqa: E402
 import lms  # noqa: E402
 import record  # noqa: E402
 from kernel_speed import random_designs  # noqa: E402
@@ -32,18 +35,17 @@ from lms import layout  # noqa: E402
 from lms.simulate import largest_step  # noqa: E402
 
 
-def build(name, lanes, path=ROOT / "lms" / "lanes.py"):
-    """A lanes.py (lms's, by default) as a module of its own with `lanes` designs a block, compiled here."""
-    source = Path(path).read_text()
-    for old, new in (("cache=True", "cache=False"), ("from .kernel import", "from lms.kernel import"),
-                     ("from . import layout", "from lms import layout"),
-                     ("from .layout import", "from lms.layout import")):
-        source = source.replace(old, new)
-    marker = "\nLANES = "
-    start = source.index(marker) + len(marker)
-    source = source[:start] + str(lanes) + source[source.index("\n", start):]
-    module = importlib.util.module_from_spec(importlib.util.spec_from_loader(name, loader=None))
-    exec(compile(source, f"<{name}>", "exec"), module.__dict__)
+def build(name, lanes, path=ROOT / "lms" / "lanes.py", kernel=None):
+    """A lanes.py (lms's, by default) as a module of its own with `lanes` designs a block, compiled here,
+    with its own build of kernel.py (the package's, or the one given) and of the package's laws.py."""
+    def edit(stem, source):
+        if stem != "lanes":
+            return source
+        marker = "\nLANES = "
+        start = source.index(marker) + len(marker)
+        return source[:start] + str(lanes) + source[source.index("\n", start):]
+
+    module = builds.build(name, builds.package_sources(lanes=path, kernel=kernel), edit)["lanes"]
     assert module.LANES == lanes, (module.LANES, lanes)
     return module
 
@@ -55,6 +57,8 @@ def main():
     parser.add_argument("--width-b", type=int, default=0, help="doubles a vector for build B (0: LLVM's choice)")
     parser.add_argument("--source-a", type=Path, default=ROOT / "lms" / "lanes.py",
                         help="the lanes.py build A is made from (default: the package's)")
+    parser.add_argument("--kernel-a", type=Path, default=None,
+                        help="the kernel.py build A's lanes.py imports (default: the package's)")
     parser.add_argument("--designs", type=int, default=512)
     parser.add_argument("--rounds", type=int, default=10)
     # the reading: elastic unloading by default, as benchmarks/kernel_speed.py; the stack and the clipped
@@ -85,7 +89,7 @@ def main():
                          np.empty((0, 0, 0)), *out)
         return time.perf_counter() - start, out
 
-    a, b = build("lanes_a", args.lanes_a, args.source_a), build("lanes_b", args.lanes_b)
+    a, b = build("lanes_a", args.lanes_a, args.source_a, args.kernel_a), build("lanes_b", args.lanes_b)
     run(a)
     if args.width_b:
         ll.set_option("", f"-force-vector-width={args.width_b}")  # LLVM then remarks on every scalar loop

@@ -19,27 +19,27 @@ Each member's work is also split into the part done while |d| <= L and the
 part done beyond its crushable length L (zone 4); the step that crosses L is
 split at L, with the law's force at L on the far side.
 
-`run_single` steps one design; a batch is stepped by `lms.lanes`, designs side by
-side in vector lanes, with the laws below as selects and its rare steps taken again
-by `member_step`, so that a batch row equals the single run bit for bit. A
-step of a member (`member_step`) is split in two: `one_way_common` or `two_way_common`,
-the force and the trapezoidal work every step needs, and `member_rare`, the exact pieces of
-the few steps that engage or let go, cross the crushable length, bear on a solid
-stack or move a clipped mount along a bound. A member's parameters travel as a tuple of
-floats (`params`), its state as plain numbers: no array views in the hot loop.
+The force laws themselves are `lms.laws`, written once. `run_single` steps one design; a batch is
+stepped by `lms.lanes`, designs side by side in vector lanes, calling the same laws and the same
+common steps below lane by lane, its rare steps taken again by `member_step`, so that a batch row
+equals the single run bit for bit. A step of a member (`member_step`) is split in two:
+`one_way_common` or `two_way_common`, the force and the trapezoidal work every step needs, and
+`member_rare`, the exact pieces of the few steps that engage or let go, cross the crushable length,
+bear on a solid stack or move a clipped mount along a bound. A member's parameters travel as a
+tuple of floats (`params`), its state as plain numbers: no array views in the hot loop.
 
-Everything here works on plain arrays built by `lms.simulate`; the numba
-functions are compiled on first use and cached on disk. Those marked `compiled_only` have no
-Python entry point: call them from compiled code only (from Python they crash the interpreter).
+Everything here works on plain arrays built by `lms.simulate`; the numba functions are plain
+``njit(cache=True, error_model="numpy")``, compiled on first use and cached on disk; LLVM decides
+what it inlines.
 """
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
-from numba import config, njit, types
-from numba.extending import intrinsic
 
+from .laws import (  # noqa: F401 (re-exported: the laws the tests and `lms.plots` read through the kernel)
+    jit, inlined, envelope, envelope_work, unloading_slope, one_way_force, bottoming_spring, elastic_line,
+    elastic_line_energy, prandtl, clipped,
+)
 from .layout import (  # noqa: F401 (re-exported: the kernel's vocabulary)
     G, C, DP, DS, L, FP, FS, K, FB, KB, KUB, TWO, STACK, Z2S, KS, YB, INVK, N_PARAMS, ELASTIC, RIGID,
     PAPER_SIGN, UNLOADING_CODES, PRANDTL, CLIPPED, TWO_WAY_CODES, PEAK_G, PEAK_T, STOP_T, KE_END,
@@ -53,129 +53,17 @@ _PAST = 1e-12
 # tensile sets, work, work beyond L.
 SD, SF, SDMAX, SZC, SZT, SW, SWB = range(7)
 
-# For what only compiled code calls: numba then builds no Python or C entry point for it, which was
-# about 2 s of the first run's 10 (numba's compile events, one process each: README, First run). Such a
-# function must not be called from Python: numba has no wrapper to call and the interpreter crashes
-# (tests/test_compile.py checks that no code of the project does). `run_single` (`lms.simulate`
-# calls it), `params`, `envelope` and `one_way_force` (tests and `lms.plots` do) keep theirs.
-compiled_only = njit(cache=True, error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True)
 
-
-def function_attributes(*attributes, lost):
-    """An intrinsic that gives the function calling it these LLVM function attributes.
-
-    attributes : LLVM's keywords ("alwaysinline", "noinline") or its quoted key-value strings
-    ('"prefer-vector-width"="512"'); lost : what a build without them lacks, for the warning given
-    should llvmlite refuse them (the function then compiles without, and computes the same).
-    """
-    @intrinsic
-    def mark(typingctx):
-        def codegen(context, builder, signature, args):
-            marks = builder.function.attributes
-            try:
-                for attribute in attributes:
-                    if attribute == "alwaysinline" and ("noinline" in marks or "optnone" in marks):
-                        continue  # a debug build (NUMBA_DEBUGINFO, ...) keeps its calls: LLVM rejects both
-                    if attribute.startswith('"'):  # llvmlite's add() takes only the keyword ones
-                        set.add(marks, attribute)
-                    else:
-                        marks.add(attribute)
-            except Exception as error:  # an llvmlite that changed its attribute sets: lose the speed, not the run
-                warnings.warn(f"lms: {lost} ({error})", stacklevel=1)
-            return context.get_dummy_value()
-        return types.none(), codegen
-    return mark
-
-
-# Has LLVM inline the calling function wherever it is called. The per-step member code is inlined
-# into the step loops this way, not by numba's own `inline="always"`, which copies and types the
-# callee's IR again at every call site: that was about 0.5 s of a first `simulate`'s compile and 3-4 s
-# of a first batch's (scratch timings, alternated: README, First run), for code as fast
-# (`benchmarks/kernel_ab.py`, `benchmarks/lanes_ab.py`) and the same numbers. Not numba's
-# `forceinline` option: the functions compiled for the one that has it inherit it, and `member_rare`
-# (the rare steps) would be inlined into the step loop too.
-inline_into_callers = function_attributes("alwaysinline", lost="the member laws stay calls in the step loops")
-
-
-# numba's JIT switched off (NUMBA_DISABLE_JIT, for debugging) runs the kernel as Python, where an
-# intrinsic cannot be called
-_COMPILED = not config.DISABLE_JIT
-
-
-@njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
+@jit
 def params(P, j):
     """Member j's row of the table as a tuple (the laws index it by the column constants)."""
     return (P[j, 0], P[j, 1], P[j, 2], P[j, 3], P[j, 4], P[j, 5], P[j, 6], P[j, 7], P[j, 8], P[j, 9], P[j, 10],
             P[j, 11], P[j, 12], P[j, 13], P[j, 14], P[j, 15])
 
 
-@njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
-def envelope(d, p):
-    """Loading envelope F_env(d) of one member for d >= 0 [N]; 0 for d <= 0."""
-    if d <= 0.0:
-        return 0.0
-    if d <= p[DP]:
-        return p[K] * d
-    if d <= p[DS]:
-        return p[FP] + p[Z2S] * (d - p[DP])
-    if d <= p[L]:
-        return p[FS]
-    return p[FB] + p[KB] * (d - p[L])
-
-
-@compiled_only
-def envelope_work(d, p):
-    """Area under the envelope from 0 to d >= 0 [J] (its antiderivative)."""
-    if d <= 0.0:
-        return 0.0
-    a = min(d, p[DP])
-    area = 0.5 * p[K] * a * a
-    if d > p[DP] and p[DS] > p[DP]:
-        a = min(d, p[DS]) - p[DP]
-        area += p[FP] * a + 0.5 * p[Z2S] * a * a
-    if d > p[DS]:
-        area += p[FS] * (min(d, p[L]) - p[DS])
-    if d > p[L]:
-        a = d - p[L]
-        area += p[FB] * a + 0.5 * p[KB] * a * a
-    return area
-
-
 # -- one-way members ------------------------------------------------------------------------------
 
-@njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
-def one_way_force(d, rate, p, dmax, unloading, inv_vs):
-    """Force of a one-way member at d [N], given its largest deformation before this step.
-
-    d : deformation [m]; rate : its rate [m/s]; dmax : largest deformation so far [m];
-    inv_vs : 1 / sign_velocity [s/m].
-    """
-    if _COMPILED:
-        inline_into_callers()
-    if p[STACK] > 0.0:
-        if d > p[L]:
-            return p[FB] + p[KB] * (d - p[L])  # a solid stack: elastic both ways
-        dmax = min(dmax, p[L])  # nothing beyond L has yielded
-    if unloading == PAPER_SIGN:
-        if d <= 0.0:
-            return 0.0
-        if d <= p[DP]:
-            return p[K] * d
-        if d > p[L]:  # zone 4 takes eq. 14's elastic form, the sign only Z2 and Z3 (eq. A3): no pull
-            return max(0.0, p[FB] + p[KB] * (d - p[L]))
-        return min(1.0, max(-1.0, rate * inv_vs)) * envelope(d, p)
-    if d >= dmax:
-        return envelope(d, p)
-    if unloading == ELASTIC:
-        ku = p[K] if dmax <= p[L] else p[KUB]
-        return max(0.0, envelope(dmax, p) - ku * (dmax - d))
-    # rigid: reversible below delta_p until the first yield, then no force off the envelope
-    if dmax <= p[DP]:
-        return max(0.0, p[K] * d)
-    return 0.0
-
-
-@compiled_only
+@jit
 def _branch_slope(d, p, dmax, unloading):
     """Slope of the linear branch through zero force a one-way member is on at d, or 0."""
     if p[STACK] > 0.0:
@@ -185,7 +73,7 @@ def _branch_slope(d, p, dmax, unloading):
     if d <= p[DP] and dmax <= p[DP]:
         return p[K]
     if unloading == ELASTIC and d < dmax:
-        return p[K] if dmax <= p[L] else p[KUB]
+        return unloading_slope(dmax, p)
     if unloading == PAPER_SIGN and d <= p[DP]:
         return p[K]
     if unloading == PAPER_SIGN and d > p[L] and p[FB] == 0.0:
@@ -193,7 +81,7 @@ def _branch_slope(d, p, dmax, unloading):
     return 0.0
 
 
-@compiled_only
+@jit
 def one_way_work(d_old, d_new, f_old, f_new, p, dmax_old, unloading):
     """Work done on one one-way member over one step [J].
 
@@ -219,68 +107,7 @@ def one_way_work(d_old, d_new, f_old, f_new, p, dmax_old, unloading):
 
 # -- two-way members ------------------------------------------------------------------------------
 
-@compiled_only
-def _elastic_force(d, p):
-    """G(d): force along a two-way member's elastic line from d = 0 (slope k, KUB beyond L) [N]."""
-    a = abs(d)
-    g = p[K] * min(a, p[L]) + p[KUB] * max(a - p[L], 0.0)
-    return g if d >= 0.0 else -g
-
-
-@compiled_only
-def _elastic_energy(d, p):
-    """H(d) = integral of G from 0 to d [J]."""
-    a = abs(d)
-    inside = min(a, p[L])
-    outside = max(a - p[L], 0.0)
-    return 0.5 * p[K] * inside * inside + p[K] * p[L] * outside + 0.5 * p[KUB] * outside * outside
-
-
-@compiled_only
-def _bottom_force(d, ks, p):
-    """Force of the bottoming spring at d [N]: ks (|d| - L) beyond L, signed like d."""
-    excess = abs(d) - p[L]
-    if excess <= 0.0:
-        return 0.0
-    return ks * excess if d >= 0.0 else -ks * excess
-
-
-@compiled_only
-def _yield_bound(x, p):
-    """Yield force of a Prandtl member at an excursion x > 0 from its opposite set [N]."""
-    if x <= p[L]:
-        return envelope(x, p)
-    return p[YB]
-
-
-@compiled_only
-def prandtl_force(d, d_old, f_old, zc, zt, p):
-    """Force [N] of a Prandtl (elastic-plastic) two-way member at d, and whether it yields.
-
-    The member is an elastic-plastic element (slope k) plus, beyond |d| = L, a reversible
-    bottoming spring. The elastic-plastic part is bounded in compression by the envelope measured
-    from the tensile set zt, F_env(d - zt), and in tension by the envelope measured from the
-    compressive set zc, -F_env(zc - d); unloading from either side pulls back through zero force at
-    the set. Returns (force, yield code: 0 elastic, 1 compressive yield, -1 tensile yield: the
-    trial force of the elastic-plastic part was cut back to that bound).
-    """
-    ks = p[KS]
-    trial = f_old - _bottom_force(d_old, ks, p) + p[K] * (d - d_old)
-    spring = _bottom_force(d, ks, p)
-    if trial >= 0.0:  # only the compressive bound can cut it (the tensile one is <= 0)
-        up = d - zt
-        upper = _yield_bound(up, p) if up > 0.0 else 0.0
-        if trial > upper:
-            return upper + spring, 1
-    else:
-        lo = zc - d
-        lower = -_yield_bound(lo, p) if lo > 0.0 else 0.0
-        if trial < lower:
-            return lower + spring, -1
-    return trial + spring, 0
-
-
-@compiled_only
+@inlined
 def prandtl_step(d, d_old, f_old, zc, zt, p):
     """Force [N], new sets zc, zt [m] and exact work [J] of a Prandtl member over one step.
 
@@ -288,16 +115,13 @@ def prandtl_step(d, d_old, f_old, zc, zt, p):
     the bottoming spring's) plus the dissipation f dz of the moving set (trapezoidal in z), so a
     member never books negative work: what it holds it returns, what it dissipated is gone.
     """
-    if _COMPILED:
-        inline_into_callers()
-    force, code = prandtl_force(d, d_old, f_old, zc, zt, p)
-    ks = p[KS]
+    force, code = prandtl(d, d_old, f_old, zc, zt, p)
     e_old = max(abs(d_old) - p[L], 0.0)
     e_new = max(abs(d) - p[L], 0.0)
-    work = 0.5 * ks * (e_new * e_new - e_old * e_old)
-    if p[K] > 0.0:
-        fp_old = f_old - _bottom_force(d_old, ks, p)
-        fp = force - _bottom_force(d, ks, p)
+    work = 0.5 * p[KS] * (e_new * e_new - e_old * e_old)
+    if p[K] > 0.0:  # a member of k = 0 has only its bottoming spring
+        fp_old = f_old - bottoming_spring(d_old, p)  # the elastic-plastic part's force, before and after
+        fp = force - bottoming_spring(d, p)
         work += 0.5 * (fp * fp - fp_old * fp_old) * p[INVK]
         if code != 0:
             z_new = d - fp * p[INVK]
@@ -309,30 +133,25 @@ def prandtl_step(d, d_old, f_old, zc, zt, p):
     return force, zc, zt, work
 
 
-@compiled_only
+@jit
 def clipped_step(d, d_old, f_old, p):
     """Force [N] of a clipped two-way member at d, and its exact work over the step [J].
 
-    The force moves along the elastic line (slope k, the bottoming stiffness beyond L) and is
-    clipped to [-F_env(-d), F_env(d)]: after a compressive yield the member is slack between its
-    set and d = 0. The work is exact on every piece of that law: elastic moves by the line's
-    energy, moves along a bound by the envelope's area, and a pass through zero force by the
-    stored energy returned and taken.
+    The work is exact on every piece of the `clipped` law: elastic moves by the line's energy,
+    moves along a bound by the envelope's area, and a pass through zero force by the stored energy
+    returned and taken.
     """
     step = d - d_old
-    trial = f_old + _elastic_force(d, p) - _elastic_force(d_old, p)
-    upper = envelope(d, p) if d > 0.0 else 0.0
-    lower = -envelope(-d, p) if d < 0.0 else 0.0
-    force = min(max(trial, lower), upper)
+    force, trial, lower, upper = clipped(d, d_old, f_old, p)
     if lower < trial < upper:
-        work = f_old * step + _elastic_energy(d, p) - _elastic_energy(d_old, p) - _elastic_force(d_old, p) * step
+        work = _clipped_elastic_work(d, d_old, f_old, p)
     elif trial >= upper > 0.0 and d_old > 0.0 and f_old >= envelope(d_old, p) * (1.0 - 1e-12):
         work = envelope_work(d, p) - envelope_work(d_old, p)
     elif trial <= lower < 0.0 and d_old < 0.0 and f_old <= -envelope(-d_old, p) * (1.0 - 1e-12):
         work = envelope_work(-d, p) - envelope_work(-d_old, p)
     else:
-        k_old = p[K] if abs(d_old) <= p[L] else p[KUB]
-        k_new = p[K] if abs(d) <= p[L] else p[KUB]
+        k_old = unloading_slope(abs(d_old), p)
+        k_new = unloading_slope(abs(d), p)
         returning = f_old != 0.0 and step * f_old < 0.0 and force * f_old <= 0.0
         engaging = f_old == 0.0 and force != 0.0 and step * force > 0.0
         if returning or engaging:  # a line of zero slope (a member of lambda = 0) holds no energy
@@ -343,9 +162,16 @@ def clipped_step(d, d_old, f_old, p):
     return force, work
 
 
+@jit
+def _clipped_elastic_work(d, d_old, f_old, p):
+    """Work [J] of a clipped member moved along its elastic line from (d_old, f_old) to d."""
+    step = d - d_old
+    return f_old * step + elastic_line_energy(d, p) - elastic_line_energy(d_old, p) - elastic_line(d_old, p) * step
+
+
 # -- one member, one step -------------------------------------------------------------------------
 
-@compiled_only
+@jit
 def _beyond_share(d_old, d_new, f_old, f_new, work, f_edge, edge):
     """The part of a step's work done beyond the crushable length [J].
 
@@ -363,7 +189,7 @@ def _beyond_share(d_old, d_new, f_old, f_new, work, f_edge, edge):
     return 0.0
 
 
-@compiled_only
+@jit
 def _stack_work(d_old, d_new, f_old, f_new, rate, p, dmax_old, unloading, inv_vs):
     """Work [J] of a one-way member on a solid stack over one step, and the part of it beyond L.
 
@@ -384,31 +210,21 @@ def _stack_work(d_old, d_new, f_old, f_new, rate, p, dmax_old, unloading, inv_vs
     return inside + beyond, beyond
 
 
-# Inlined into the step loop by LLVM (`inline_into_callers`), with the force laws they call
-# (one_way_force, prandtl_step, inlined wherever they are called): a call boundary passing the
-# parameter tuple costs more than the member's law (run_single: 152 against 88 ns a step when LLVM was
-# left to decide, and did not inline those two).
 # Each returns what every step needs; where `rare` is true the step engages or lets go, crosses L,
 # bears on a solid stack or moves a clipped mount along a bound, and its work must come from
-# `member_rare`.
-@compiled_only
+# `member_rare`. `lms.lanes` calls them lane by lane in its vector loops: selects only, no stores.
+@inlined
 def two_way_common(d_new, p, d_old, f_old, zc, zt, two_way):
     """A two-way member stepped from (d_old, f_old, sets zc, zt) to d_new.
 
     Returns (force [N], zc, zt [m], work, beyond-L work [J], rare).
     """
-    if _COMPILED:
-        inline_into_callers()
     if two_way == PRANDTL:
         f_new, zc_new, zt_new, w = prandtl_step(d_new, d_old, f_old, zc, zt, p)
         rare = False
     else:
-        trial = f_old + _elastic_force(d_new, p) - _elastic_force(d_old, p)
-        upper = envelope(d_new, p) if d_new > 0.0 else 0.0
-        lower = -envelope(-d_new, p) if d_new < 0.0 else 0.0
-        f_new = min(max(trial, lower), upper)
-        step = d_new - d_old
-        w = f_old * step + _elastic_energy(d_new, p) - _elastic_energy(d_old, p) - _elastic_force(d_old, p) * step
+        f_new, trial, lower, upper = clipped(d_new, d_old, f_old, p)
+        w = _clipped_elastic_work(d_new, d_old, f_old, p)
         rare = not (lower < trial < upper)  # on a bound: the pieces of `clipped_step`
         zc_new, zt_new = zc, zt
     out_old = abs(d_old) > p[L]
@@ -419,14 +235,12 @@ def two_way_common(d_new, p, d_old, f_old, zc, zt, two_way):
     return f_new, zc_new, zt_new, w, wb, rare
 
 
-@compiled_only
+@inlined
 def one_way_common(d_new, rate, p, d_old, f_old, dmax, unloading, inv_vs):
     """A one-way member stepped from (d_old, f_old, largest deformation dmax) to d_new.
 
     Returns (force [N], work, beyond-L work [J], rare).
     """
-    if _COMPILED:
-        inline_into_callers()
     f_new = one_way_force(d_new, rate, p, dmax, unloading, inv_vs)
     w = 0.5 * (f_old + f_new) * (d_new - d_old)
     out_old = d_old > p[L]
@@ -436,7 +250,7 @@ def one_way_common(d_new, rate, p, d_old, f_old, dmax, unloading, inv_vs):
     return f_new, w, wb, rare
 
 
-@compiled_only
+@jit
 def member_rare(d_new, rate, p, d_old, f_old, dmax, zc, zt, unloading, two_way, inv_vs, f_new, w):
     """The exact work [J] of a step `one_way_common` or `two_way_common` flagged rare, and its part beyond L.
 
@@ -454,9 +268,9 @@ def member_rare(d_new, rate, p, d_old, f_old, dmax, zc, zt, unloading, two_way, 
         edge = p[L] if d_new + d_old >= 0.0 else -p[L]
         past = edge * (1.0 + _PAST)
         if two_way == PRANDTL:
-            f_edge, _ = prandtl_force(past, d_old, f_old, zc, zt, p)
+            f_edge, _ = prandtl(past, d_old, f_old, zc, zt, p)
         else:
-            f_edge, _ = clipped_step(past, d_old, f_old, p)
+            f_edge = clipped(past, d_old, f_old, p)[0]
         return w, _beyond_share(d_old, d_new, f_old, f_new, w, f_edge, edge)
     w = one_way_work(d_old, d_new, f_old, f_new, p, dmax, unloading)
     if not (d_old > p[L] or d_new > p[L]):
@@ -469,7 +283,7 @@ def member_rare(d_new, rate, p, d_old, f_old, dmax, zc, zt, unloading, two_way, 
     return w, _beyond_share(d_old, d_new, f_old, f_new, w, f_edge, p[L])
 
 
-@compiled_only
+@inlined
 def member_step(d_new, p, d_old, f_old, dmax_old, zc_old, zt_old, unloading, two_way, inv_vs, inv_dt):
     """One member stepped from its state before the step to the deformation d_new: the whole step.
 
@@ -478,8 +292,6 @@ def member_step(d_new, p, d_old, f_old, dmax_old, zc_old, zt_old, unloading, two
     Returns (force [N], zc, zt [m], work, beyond-L work [J], rare); a one-way member's sets come back
     as they were given.
     """
-    if _COMPILED:
-        inline_into_callers()
     rate = (d_new - d_old) * inv_dt
     if p[TWO] > 0.0:
         force, zc, zt, dw, dwb, rare = two_way_common(d_new, p, d_old, f_old, zc_old, zt_old, two_way)
@@ -492,7 +304,7 @@ def member_step(d_new, p, d_old, f_old, dmax_old, zc_old, zt_old, unloading, two
     return force, zc, zt, dw, dwb, rare
 
 
-@compiled_only
+@jit
 def zone(d, p):
     """Load zone of a deformation: 0 open, 1 elastic, 2 peak-to-steady, 3 steady, 4 beyond L."""
     if p[TWO] > 0.0:
@@ -508,7 +320,7 @@ def zone(d, p):
     return 4
 
 
-@njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
+@jit
 def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, inv_vs, dt, n_steps,
                record_every, t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec, wb_rec, z_rec, b_rec,
                scalars, M, v_min, v_end):
@@ -643,7 +455,7 @@ def run_single(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_w
         M[j, WORK_BEYOND_END] = S[j, SWB]
 
 
-@compiled_only
+@jit
 def _closure(v, inv_mass, S, e0, contact, M, closure_max):
     """Fold the energy ledger and the least work of each member into the summary; returns closure_max.
 
@@ -665,7 +477,7 @@ def _closure(v, inv_mass, S, e0, contact, M, closure_max):
     return err if not err <= closure_max else closure_max
 
 
-@compiled_only
+@jit
 def _record(row, t, x, v, acc, S, rear, front, P, t_rec, x_rec, v_rec, a_rec, d_rec, f_rec, w_rec, wb_rec,
             z_rec, b_rec):
     """Write one history row (x, v, acc may carry a barrier slot past the free masses)."""

@@ -20,12 +20,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-# _COMPILED: numba's JIT is on (under NUMBA_DISABLE_JIT the block runs as Python, where an intrinsic
-# cannot be called)
-from .kernel import _COMPILED, function_attributes, inline_into_callers, member_step
+from .kernel import member_step, one_way_common, two_way_common
+from .laws import jit
 from . import layout
 from .layout import (
-    G, N_PARAMS, ELASTIC, PAPER_SIGN, PRANDTL, PEAK_G, PEAK_T, STOP_T, KE_END, CLOSURE_MAX, DIVERGED_T,
+    G, N_PARAMS, PEAK_G, PEAK_T, STOP_T, KE_END, CLOSURE_MAX, DIVERGED_T,
     DIVERGED_CLOSURE, MAX_D, MAX_REACH, CONSUMED_T, WORK_END, WORK_BEYOND_END, WORK_MIN,
 )
 
@@ -40,46 +39,6 @@ C, DP, DS, L, FP, FS, K, FB, KB, KUB, TWO, STACK, Z2S, KS, YB, INVK = (
     np.uint64(c) for c in (layout.C, layout.DP, layout.DS, layout.L, layout.FP, layout.FS, layout.K, layout.FB,
                            layout.KB, layout.KUB, layout.TWO, layout.STACK, layout.Z2S, layout.KS, layout.YB,
                            layout.INVK))
-
-
-# `lms.kernel.compiled_only`, written out here so that benchmarks/lanes_ab.py can build a copy of this
-# file uncached: what only compiled code calls gets no Python or C entry point
-compiled_only = njit(cache=True, error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True)
-
-
-@compiled_only
-def _env(d, dp, ds, l, fp, fs, k, fb, kb, z2s):
-    """`lms.kernel.envelope` as selects [N]."""
-    a = fb + kb * (d - l)
-    a = fs if d <= l else a
-    a = fp + z2s * (d - dp) if d <= ds else a
-    a = k * d if d <= dp else a
-    return 0.0 if d <= 0.0 else a
-
-
-@compiled_only
-def _bottom(d, ks, l):
-    """`lms.kernel._bottom_force` as selects [N]."""
-    excess = abs(d) - l
-    f = ks * excess if d >= 0.0 else -ks * excess
-    return 0.0 if excess <= 0.0 else f
-
-
-@compiled_only
-def _g(d, k, l, kub):
-    """`lms.kernel._elastic_force` [N]."""
-    a = abs(d)
-    g = k * min(a, l) + kub * max(a - l, 0.0)
-    return g if d >= 0.0 else -g
-
-
-@compiled_only
-def _h(d, k, l, kub):
-    """`lms.kernel._elastic_energy` [J]."""
-    a = abs(d)
-    inside = min(a, l)
-    outside = max(a - l, 0.0)
-    return 0.5 * k * inside * inside + k * l * outside + 0.5 * kub * outside * outside
 
 
 # A block's state lives in three flat arrays, a lane's value of a row at (row * LANES + lane) from
@@ -98,7 +57,7 @@ PEAK_, PEAKT_, STOPT_, CLOS_, DIVT_, VPREV_, E0_, CONT_, TOT_, BAD_, ALIVE_ = (n
 N_LANE_ROWS = 11
 
 
-@njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
+@jit
 def _aligned(n):
     """n zeros starting on a 64-byte boundary, so that a row's vectors of 8 doubles never straddle two
     cache lines (numba's allocations were 32-byte aligned here: a block ran 10-15 % slower on such rows)."""
@@ -107,26 +66,10 @@ def _aligned(n):
     return raw[skip:skip + n]
 
 
-# Lets LLVM vectorise the calling function's loops 512 bits wide where the CPU has AVX-512. LLVM's
-# tuning for recent Intel server cores keeps vectors at 256 bits unless a function asks for more
-# (clang's -mprefer-vector-width=512). The block and the lane laws inlined into it ask (each law's
-# loops are vectorised in its own module before LLVM inlines it): 8 designs a vector instead of 4, the
-# same IEEE operations, so the same numbers; on this project's machine (a Xeon of the Sapphire/Emerald
-# Rapids kind) a block ran 1.4x faster a design-step for it (benchmarks/lanes_ab.py, README's Speed
-# section). On a CPU without AVX-512 the vectors stay at 256 bits.
-_wide_vectors = function_attributes('"prefer-vector-width"="512"', lost="the batch kernel on 256-bit vectors")
-# Keeps the block out of its caller, whose preference would win there.
-_kept_out_of_callers = function_attributes("noinline", lost="the batch kernel inlined into its thread loop")
-
-
-
-@compiled_only
+@jit
 def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, inv_vs, dt, n_steps, record_every,
            lo, keep, acc_out, scalars, M, v_min, v_end):
     """Step the designs lo .. lo + LANES - 1 of the batch (see `run_lanes`)."""
-    if _COMPILED:
-        _wide_vectors()
-        _kept_out_of_callers()
     n_designs, nm = P.shape[0], P.shape[1]
     nf = inv_mass.shape[1]
     W = _U
@@ -189,10 +132,8 @@ def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, 
                 MS[m + X_ * W + k] += dt * MS[m + V_ * W + k]
                 MS[m + A_ * W + k] = 0.0
         for j in range(nm):
-            if two[j] and two_way == PRANDTL:
-                n_rare = _prandtl_lanes(Q, ST, MS, j, rr[j], ff[j])
-            elif two[j]:
-                n_rare = _clipped_lanes(Q, ST, MS, j, rr[j], ff[j])
+            if two[j]:
+                n_rare = _two_way_lanes(Q, ST, MS, j, rr[j], ff[j], two_way)
             else:
                 n_rare = _one_way_lanes(Q, ST, MS, j, rr[j], ff[j], unloading, inv_vs, inv_dt)
             if n_rare > 0:
@@ -241,18 +182,15 @@ def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, 
             _emit(k, lo, n_designs, MS, ST, LS, nf, nm, two, scalars, M, v_min, v_end)
 
 
-@compiled_only
+@jit
 def _rare_lanes(Q, ST, MS, j, r, fr, unloading, two_way, inv_vs, inv_dt, t):
     """Step member j again in each lane its vector loop flagged rare, with `lms.kernel.member_step`."""
     W = _U
     q, s, xr, xf = _bases(j, r, fr)
     for k in range(W):
         if ST[s + RARE_ * W + k] != 0.0:
-            p = (Q[q + C * W + k], Q[q + DP * W + k], Q[q + DS * W + k], Q[q + L * W + k], Q[q + FP * W + k],
-                 Q[q + FS * W + k], Q[q + K * W + k], Q[q + FB * W + k], Q[q + KB * W + k], Q[q + KUB * W + k],
-                 Q[q + TWO * W + k], Q[q + STACK * W + k], Q[q + Z2S * W + k], Q[q + KS * W + k],
-                 Q[q + YB * W + k], Q[q + INVK * W + k])
-            d1 = MS[xr + k] - MS[xf + k] - Q[q + C * W + k]
+            p = _lane_params(Q, q, k)
+            d1 = MS[xr + k] - MS[xf + k] - p[layout.C]
             dm0 = ST[s + DMAX_ * W + k]
             force, zc, zt, w, wb, rare = member_step(d1, p, ST[s + D_ * W + k], ST[s + F_ * W + k], dm0,
                                                      ST[s + ZC_ * W + k], ST[s + ZT_ * W + k], unloading, two_way,
@@ -264,16 +202,16 @@ def _rare_lanes(Q, ST, MS, j, r, fr, unloading, two_way, inv_vs, inv_dt, t):
             ST[s + ZT_ * W + k] = zt
             ST[s + WK_ * W + k] += w
             ST[s + WB_ * W + k] += wb
-            two = Q[q + TWO * W + k] > 0.0
+            two = p[layout.TWO] > 0.0
             reach = abs(d1) if two else d1
             if two and reach > ST[s + MXR_ * W + k]:
                 ST[s + MXR_ * W + k] = reach
             # a member is consumed the first step it passes L: a step that crosses L is a rare one
-            if rare and reach > Q[q + L * W + k] and np.isnan(ST[s + CONS_ * W + k]):
+            if rare and reach > p[layout.L] and np.isnan(ST[s + CONS_ * W + k]):
                 ST[s + CONS_ * W + k] = t
 
 
-@compiled_only
+@jit
 def _closure(MS, ST, LS, nf, nm):
     """Fold every lane's energy ledger and least work, as `lms.kernel._closure` does."""
     W = _U
@@ -302,16 +240,14 @@ def _closure(MS, ST, LS, nf, nm):
         LS[CLOS_ * W + k] = np.inf if LS[BAD_ * W + k] != 0.0 else folded
 
 
-@compiled_only
+@jit
 def _bases(j, r, fr):
     """Where member j's parameters and rows start, and the positions of its rear and front masses."""
-    if _COMPILED:
-        inline_into_callers()
     return (np.uint64(j * N_PARAMS * LANES), np.uint64(j * N_ROWS * LANES),
             np.uint64(r * N_MASS_ROWS * LANES) + X_ * _U, np.uint64(fr * N_MASS_ROWS * LANES) + X_ * _U)
 
 
-@compiled_only
+@jit
 def _book(ST, s, k, d0, f0, dm0, d1, force, work, beyond, rare, two, reach):
     """Commit a member's step in lane k; 1 if it is rare, else 0.
 
@@ -319,8 +255,6 @@ def _book(ST, s, k, d0, f0, dm0, d1, force, work, beyond, rare, two, reach):
     the new state, adds the step's work and folds the reach.
     two : the member is two-way (a one-way member's reach is its largest deformation, kept in DMAX_).
     """
-    if _COMPILED:
-        inline_into_callers()
     W = _U
     # every new value computed before the selects: a select between loaded and computed values keeps
     # the rows contiguous (a sum inside a select's arm had made LLVM scatter the store)
@@ -342,139 +276,57 @@ def _book(ST, s, k, d0, f0, dm0, d1, force, work, beyond, rare, two, reach):
     return 1 if rare else 0
 
 
-@compiled_only
+@jit
+def _lane_params(Q, q, k):
+    """Lane k's parameter tuple of the member whose parameters start at q (`lms.kernel.params`)."""
+    W = _U
+    return (Q[q + C * W + k], Q[q + DP * W + k], Q[q + DS * W + k], Q[q + L * W + k], Q[q + FP * W + k],
+            Q[q + FS * W + k], Q[q + K * W + k], Q[q + FB * W + k], Q[q + KB * W + k], Q[q + KUB * W + k],
+            Q[q + TWO * W + k], Q[q + STACK * W + k], Q[q + Z2S * W + k], Q[q + KS * W + k],
+            Q[q + YB * W + k], Q[q + INVK * W + k])
+
+
+# The vector loops: the single run's own common step (`lms.kernel.one_way_common`, `two_way_common`,
+# with the laws of `lms.laws`) in each lane, inlined by LLVM into the loop over the lanes.
+@jit
 def _one_way_lanes(Q, ST, MS, j, r, fr, unloading, inv_vs, inv_dt):
     """`lms.kernel.one_way_common` of member j in every lane: its new state, work, beyond-L work, rare."""
-    if _COMPILED:
-        inline_into_callers()
-        _wide_vectors()
     W = _U
     q, s, xr, xf = _bases(j, r, fr)
-    elastic = unloading == ELASTIC
-    sign_law = unloading == PAPER_SIGN
     n_rare = 0
     for k in range(W):
-        dp, ds, l, fp, fs = Q[q + DP * W + k], Q[q + DS * W + k], Q[q + L * W + k], Q[q + FP * W + k], Q[q + FS * W + k]
-        kk, fb, kb, kub, z2s = Q[q + K * W + k], Q[q + FB * W + k], Q[q + KB * W + k], Q[q + KUB * W + k], \
-            Q[q + Z2S * W + k]
-        stack = Q[q + STACK * W + k] > 0.0
-        d1 = MS[xr + k] - MS[xf + k] - Q[q + C * W + k]
+        p = _lane_params(Q, q, k)
+        d1 = MS[xr + k] - MS[xf + k] - p[layout.C]
         d0 = ST[s + D_ * W + k]
         f0 = ST[s + F_ * W + k]
         dm0 = ST[s + DMAX_ * W + k]
-        rt = (d1 - d0) * inv_dt
-        dm = min(dm0, l) if stack else dm0
-        loading = d1 >= dm
-        # one envelope a lane: at d on the envelope and under the sign law, at the largest d below it
-        env = _env(d1 if (loading or sign_law) else dm, dp, ds, l, fp, fs, kk, fb, kb, z2s)
-        # paper-sign: elastic below delta_p, the bottoming law beyond L, the saturated sign between
-        sign = min(1.0, max(-1.0, rt * inv_vs)) * env
-        sign = max(0.0, fb + kb * (d1 - l)) if d1 > l else sign
-        sign = kk * d1 if d1 <= dp else sign
-        sign = 0.0 if d1 <= 0.0 else sign
-        # elastic and rigid unloading below the largest deformation
-        ku = kk if dm <= l else kub
-        below_elastic = max(0.0, env - ku * (dm - d1))
-        below_rigid = max(0.0, kk * d1) if dm <= dp else 0.0
-        force = env if loading else (below_elastic if elastic else below_rigid)
-        force = sign if sign_law else force
-        force = fb + kb * (d1 - l) if (stack and d1 > l) else force
-        work = 0.5 * (f0 + force) * (d1 - d0)
-        out_old = d0 > l
-        out_new = d1 > l
-        rare = ((f0 == 0.0) != (force == 0.0)) or (out_old != out_new) or (stack and (out_old or out_new))
-        n_rare += _book(ST, s, k, d0, f0, dm0, d1, force, work, work if (out_old and out_new) else 0.0, rare,
-                        np.bool_(False), d1)
+        force, work, beyond, rare = one_way_common(d1, (d1 - d0) * inv_dt, p, d0, f0, dm0, unloading, inv_vs)
+        n_rare += _book(ST, s, k, d0, f0, dm0, d1, force, work, beyond, rare, np.bool_(False), d1)
     return n_rare
 
 
-@compiled_only
-def _prandtl_lanes(Q, ST, MS, j, r, fr):
-    """`lms.kernel.prandtl_step` and the beyond-L split of member j in every lane."""
-    if _COMPILED:
-        inline_into_callers()
-        _wide_vectors()
+@jit
+def _two_way_lanes(Q, ST, MS, j, r, fr, two_way):
+    """`lms.kernel.two_way_common` of member j in every lane: its new state and sets, work, beyond-L work, rare."""
     W = _U
     q, s, xr, xf = _bases(j, r, fr)
     n_rare = 0
     for k in range(W):
-        dp, ds, l, fp, fs = Q[q + DP * W + k], Q[q + DS * W + k], Q[q + L * W + k], Q[q + FP * W + k], Q[q + FS * W + k]
-        kk, fb, kb, z2s = Q[q + K * W + k], Q[q + FB * W + k], Q[q + KB * W + k], Q[q + Z2S * W + k]
-        ks, yb, invk = Q[q + KS * W + k], Q[q + YB * W + k], Q[q + INVK * W + k]
-        d1 = MS[xr + k] - MS[xf + k] - Q[q + C * W + k]
+        p = _lane_params(Q, q, k)
+        d1 = MS[xr + k] - MS[xf + k] - p[layout.C]
         d0 = ST[s + D_ * W + k]
         f0 = ST[s + F_ * W + k]
         dm0 = ST[s + DMAX_ * W + k]
         z_c = ST[s + ZC_ * W + k]
         z_t = ST[s + ZT_ * W + k]
-        bottom_old = _bottom(d0, ks, l)
-        trial = f0 - bottom_old + kk * (d1 - d0)
-        spring = _bottom(d1, ks, l)
-        # only the bound on the trial's side can cut it: one envelope a lane
-        excursion = d1 - z_t if trial >= 0.0 else z_c - d1
-        bound = _env(excursion, dp, ds, l, fp, fs, kk, fb, kb, z2s) if excursion <= l else yb
-        upper = bound if excursion > 0.0 else 0.0
-        lower = -bound if excursion > 0.0 else 0.0
-        compressive = trial >= 0.0 and trial > upper
-        tensile = trial < 0.0 and trial < lower
-        force = upper + spring if compressive else (lower + spring if tensile else trial + spring)
-        e_old = max(abs(d0) - l, 0.0)
-        e_new = max(abs(d1) - l, 0.0)
-        work = 0.5 * ks * (e_new * e_new - e_old * e_old)
-        fp_old = f0 - bottom_old
-        fpl = force - spring
-        stored = work + 0.5 * (fpl * fpl - fp_old * fp_old) * invk
-        z_new = d1 - fpl * invk
-        moved = stored + 0.5 * (fp_old + fpl) * (z_new - (d0 - fp_old * invk))
-        elastic_part = kk > 0.0
-        yielded = elastic_part and (compressive or tensile)
-        work = (moved if yielded else stored) if elastic_part else work
-        out_old = abs(d0) > l
-        out_new = abs(d1) > l
-        same_side = d0 * d1 > 0.0
-        rare = (out_old != out_new) or (out_old and out_new and not same_side)
-        ST[s + ZC_ * W + k] = z_new if (yielded and compressive and not rare) else z_c
-        ST[s + ZT_ * W + k] = z_new if (yielded and tensile and not rare) else z_t
-        n_rare += _book(ST, s, k, d0, f0, dm0, d1, force, work, work if (out_old and out_new and same_side) else 0.0,
-                        rare, np.bool_(True), abs(d1))
+        force, zc, zt, work, beyond, rare = two_way_common(d1, p, d0, f0, z_c, z_t, two_way)
+        ST[s + ZC_ * W + k] = z_c if rare else zc
+        ST[s + ZT_ * W + k] = z_t if rare else zt
+        n_rare += _book(ST, s, k, d0, f0, dm0, d1, force, work, beyond, rare, np.bool_(True), abs(d1))
     return n_rare
 
 
-@compiled_only
-def _clipped_lanes(Q, ST, MS, j, r, fr):
-    """The common part of `lms.kernel.clipped_step` and the beyond-L split of member j in every lane."""
-    if _COMPILED:
-        inline_into_callers()
-        _wide_vectors()
-    W = _U
-    q, s, xr, xf = _bases(j, r, fr)
-    n_rare = 0
-    for k in range(W):
-        dp, ds, l, fp, fs = Q[q + DP * W + k], Q[q + DS * W + k], Q[q + L * W + k], Q[q + FP * W + k], Q[q + FS * W + k]
-        kk, fb, kb, kub, z2s = Q[q + K * W + k], Q[q + FB * W + k], Q[q + KB * W + k], Q[q + KUB * W + k], \
-            Q[q + Z2S * W + k]
-        d1 = MS[xr + k] - MS[xf + k] - Q[q + C * W + k]
-        d0 = ST[s + D_ * W + k]
-        f0 = ST[s + F_ * W + k]
-        dm0 = ST[s + DMAX_ * W + k]
-        trial = f0 + _g(d1, kk, l, kub) - _g(d0, kk, l, kub)
-        # the envelope on the side d is on: F_env(d) above zero, -F_env(-d) below
-        bound = _env(abs(d1), dp, ds, l, fp, fs, kk, fb, kb, z2s)
-        upper = bound if d1 > 0.0 else 0.0
-        lower = -bound if d1 < 0.0 else 0.0
-        force = min(max(trial, lower), upper)
-        step = d1 - d0
-        work = f0 * step + _h(d1, kk, l, kub) - _h(d0, kk, l, kub) - _g(d0, kk, l, kub) * step
-        out_old = abs(d0) > l
-        out_new = abs(d1) > l
-        same_side = d0 * d1 > 0.0
-        rare = (not (lower < trial < upper)) or (out_old != out_new) or (out_old and out_new and not same_side)
-        n_rare += _book(ST, s, k, d0, f0, dm0, d1, force, work, work if (out_old and out_new and same_side) else 0.0,
-                        rare, np.bool_(True), abs(d1))
-    return n_rare
-
-
-@compiled_only
+@jit
 def _emit(k, lo, n_designs, MS, ST, LS, nf, nm, two, scalars, M, v_min, v_end):
     """Write lane k's summary into the batch's outputs (nothing for a lane that only fills a block)."""
     W = _U
@@ -504,7 +356,7 @@ def _emit(k, lo, n_designs, MS, ST, LS, nf, nm, two, scalars, M, v_min, v_end):
         M[i_design, j, WORK_MIN] = ST[s + WMIN_ * W + k]
 
 
-@compiled_only
+@jit
 def _record(row, MS, LS, lo, n_designs, keep, acc_out):
     """Write one history row: the kept accelerations of every live lane."""
     W = _U
@@ -515,7 +367,7 @@ def _record(row, MS, LS, lo, n_designs, keep, acc_out):
                 acc_out[i_design, row, c] = MS[np.uint64(keep[c] * N_MASS_ROWS * LANES) + A_ * W + k]
 
 
-@njit(cache=True, error_model="numpy", parallel=True, no_cfunc_wrapper=True)
+@njit(cache=True, error_model="numpy", parallel=True)
 def run_lanes(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, inv_vs, dt, n_steps,
               record_every, keep, acc_out, scalars, M, v_min, v_end):
     """Many designs of one topology, `LANES` at a time on each thread: `lms.kernel.run_single` for each.

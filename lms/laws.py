@@ -1,0 +1,192 @@
+"""The member laws, each written once: the force of a member at a deformation, as small compiled functions.
+
+Named after their rows in the option table of docs/guide/model.md: the loading `envelope`; the
+one-way unloading laws `rigid`, `elastic` and `paper_sign`, with the solid `stack` beyond L; the
+two-way laws `prandtl` and `clipped`; and the helpers they share (the two-way members' bottoming
+spring, the elastic line G(d) and its energy H(d), the envelope's area). `lms.kernel.run_single`
+(one design) and the vector loops of `lms.lanes` (designs side by side in SIMD lanes) call these
+same functions, so a batch row equals its single run bit for bit.
+
+Each law is written with branches, as the single run wants them (a select form, every branch
+computed and one kept, ran its step 1.7x slower: benchmarks/kernel_ab.py). In a batch's loop over
+the lanes the laws are inlined and LLVM's vectoriser if-converts their branches into selects, so
+the lanes run on vector registers and compute the very same expressions. The parameters of a member travel
+as a tuple of floats `p`, indexed by the column constants of `lms.layout`.
+"""
+from __future__ import annotations
+
+from numba import njit
+
+from .layout import DP, DS, L, FP, FS, K, FB, KB, KUB, STACK, Z2S, KS, YB, ELASTIC, PAPER_SIGN
+
+# Plain numba for every compiled function of the model (`lms.kernel` and `lms.lanes` use it too).
+jit = njit(cache=True, error_model="numpy")
+# numba's own inlining (its IR copied into the caller's before typing), for the few functions on a
+# step's path that LLVM, left to decide, keeps as calls: a call boundary passing the parameter tuple
+# costs more than the law. benchmarks/inline_ab.py builds the kernels with and without it.
+inlined = njit(cache=True, error_model="numpy", inline="always")
+
+
+@jit
+def envelope(d, p):
+    """Loading envelope F_env(d) of one member for d >= 0 [N]; 0 for d <= 0."""
+    a = p[FB] + p[KB] * (d - p[L])
+    a = p[FS] if d <= p[L] else a
+    a = p[FP] + p[Z2S] * (d - p[DP]) if d <= p[DS] else a
+    a = p[K] * d if d <= p[DP] else a
+    return 0.0 if d <= 0.0 else a
+
+
+@jit
+def envelope_work(d, p):
+    """Area under the envelope from 0 to d >= 0 [J] (its antiderivative)."""
+    if d <= 0.0:
+        return 0.0
+    a = min(d, p[DP])
+    area = 0.5 * p[K] * a * a
+    if d > p[DP] and p[DS] > p[DP]:
+        a = min(d, p[DS]) - p[DP]
+        area += p[FP] * a + 0.5 * p[Z2S] * a * a
+    if d > p[DS]:
+        area += p[FS] * (min(d, p[L]) - p[DS])
+    if d > p[L]:
+        a = d - p[L]
+        area += p[FB] * a + 0.5 * p[KB] * a * a
+    return area
+
+
+@jit
+def unloading_slope(x, p):
+    """Slope of the elastic line from a deformation x >= 0: k within L, the bottoming stiffness beyond."""
+    return p[K] if x <= p[L] else p[KUB]
+
+
+# -- one-way members: dmax, the largest deformation before the step (at most L on a solid stack) ------
+
+@jit
+def rigid(d, p, dmax):
+    """`unloading` rigid [N]: the envelope at d >= dmax; below it reversible (slope k) until the first
+    yield, then no force off the envelope."""
+    below = max(0.0, p[K] * d) if dmax <= p[DP] else 0.0
+    return envelope(d, p) if d >= dmax else below
+
+
+@jit
+def elastic(d, p, dmax):
+    """`unloading` elastic [N]: the envelope at d >= dmax; below it, F_env(dmax) - k_u (dmax - d), not below 0."""
+    env = envelope(d if d >= dmax else dmax, p)  # one envelope: at d on it, at dmax below it
+    ku = unloading_slope(dmax, p)
+    return env if d >= dmax else max(0.0, env - ku * (dmax - d))
+
+
+@jit
+def paper_sign(d, rate, p, inv_vs):
+    """`unloading` paper-sign [N]: sat(rate / v_s) F_env(d) for delta_p < d <= L, elastic below delta_p.
+
+    rate : dd/dt [m/s]; inv_vs : 1 / sign_velocity [s/m]. Zone 4 takes eq. 14's elastic form, the
+    sign only Z2 and Z3 (eq. A3): no pull beyond L.
+    """
+    sign = min(1.0, max(-1.0, rate * inv_vs)) * envelope(d, p)
+    sign = max(0.0, p[FB] + p[KB] * (d - p[L])) if d > p[L] else sign
+    sign = p[K] * d if d <= p[DP] else sign
+    return 0.0 if d <= 0.0 else sign
+
+
+@jit
+def stack(d, p):
+    """`bottoming` stack beyond L [N]: the solid stack F_B + K_B (d - L), elastic both ways."""
+    return p[FB] + p[KB] * (d - p[L])
+
+
+@inlined
+def one_way_force(d, rate, p, dmax, unloading, inv_vs):
+    """Force of a one-way member at d [N], given its largest deformation before this step.
+
+    d : deformation [m]; rate : its rate [m/s]; dmax : largest deformation so far [m];
+    unloading : the law's code (`lms.layout.UNLOADING_CODES`); inv_vs : 1 / sign_velocity [s/m].
+    """
+    stacked = p[STACK] > 0.0
+    dm = min(dmax, p[L]) if stacked else dmax  # on a stack nothing beyond L has yielded
+    # the law picked by selects, not branches: the batch's lanes take one law all, and LLVM's
+    # vectoriser turns no branch on the law's code into selects
+    below = elastic(d, p, dm) if unloading == ELASTIC else rigid(d, p, dm)
+    force = paper_sign(d, rate, p, inv_vs) if unloading == PAPER_SIGN else below
+    return stack(d, p) if (stacked and d > p[L]) else force
+
+
+# -- two-way members ----------------------------------------------------------------------------------
+
+@jit
+def bottoming_spring(d, p):
+    """Force of a two-way member's bottoming spring at d [N]: k_s (|d| - L) beyond L, signed like d."""
+    excess = abs(d) - p[L]
+    if excess <= 0.0:
+        return 0.0
+    return p[KS] * excess if d >= 0.0 else -p[KS] * excess
+
+
+@jit
+def elastic_line(d, p):
+    """G(d): force along a two-way member's elastic line from d = 0 (slope k, KUB beyond L) [N]."""
+    a = abs(d)
+    g = p[K] * min(a, p[L]) + p[KUB] * max(a - p[L], 0.0)
+    return g if d >= 0.0 else -g
+
+
+@jit
+def elastic_line_energy(d, p):
+    """H(d) = integral of G from 0 to d [J]."""
+    a = abs(d)
+    inside = min(a, p[L])
+    outside = max(a - p[L], 0.0)
+    return 0.5 * p[K] * inside * inside + p[K] * p[L] * outside + 0.5 * p[KUB] * outside * outside
+
+
+@jit
+def prandtl(d, d_old, f_old, zc, zt, p):
+    """`two_way` prandtl: force [N] of an elastic-plastic two-way member at d, and whether it yields.
+
+    The member is an elastic-plastic element (slope k) plus, beyond |d| = L, a reversible
+    bottoming spring. The elastic-plastic part is bounded in compression by the envelope measured
+    from the tensile set zt, F_env(d - zt), and in tension by the envelope measured from the
+    compressive set zc, -F_env(zc - d) (the yield force YB beyond an excursion of L); unloading from
+    either side pulls back through zero force at the set. Returns (force, yield code: 0 elastic,
+    1 compressive yield, -1 tensile yield: the trial force of the elastic-plastic part was cut back
+    to that bound).
+    """
+    trial = f_old - bottoming_spring(d_old, p) + p[K] * (d - d_old)
+    spring = bottoming_spring(d, p)
+    if trial >= 0.0:  # only the compressive bound can cut it (the tensile one is <= 0)
+        up = d - zt
+        upper = _yield_bound(up, p) if up > 0.0 else 0.0
+        if trial > upper:
+            return upper + spring, 1
+    else:
+        lo = zc - d
+        lower = -_yield_bound(lo, p) if lo > 0.0 else 0.0
+        if trial < lower:
+            return lower + spring, -1
+    return trial + spring, 0
+
+
+@jit
+def _yield_bound(x, p):
+    """Yield force of a Prandtl member at an excursion x > 0 from its opposite set [N]."""
+    if x <= p[L]:
+        return envelope(x, p)
+    return p[YB]
+
+
+@jit
+def clipped(d, d_old, f_old, p):
+    """`two_way` clipped: force [N] of a clipped two-way member at d, with its elastic trial and bounds.
+
+    The force moves along the elastic line (slope k, the bottoming stiffness beyond L) and is
+    clipped to [-F_env(-d), F_env(d)]: after a compressive yield the member is slack between its
+    set and d = 0. Returns (force, trial, lower, upper) [N].
+    """
+    trial = f_old + elastic_line(d, p) - elastic_line(d_old, p)
+    bound = envelope(abs(d), p)  # the envelope on the side d is on
+    upper = bound if d > 0.0 else 0.0
+    lower = -bound if d < 0.0 else 0.0
+    return min(max(trial, lower), upper), trial, lower, upper
