@@ -21,10 +21,10 @@ import numpy as np
 from numba import njit, prange
 
 from .kernel import member_step, one_way_common, two_way_common
-from .laws import jit
+from .laws import inlined, jit
 from . import layout
 from .layout import (
-    G, N_PARAMS, PEAK_G, PEAK_T, STOP_T, KE_END, CLOSURE_MAX, DIVERGED_T,
+    G, N_PARAMS, ELASTIC, RIGID, PAPER_SIGN, PRANDTL, CLIPPED, PEAK_G, PEAK_T, STOP_T, KE_END, CLOSURE_MAX, DIVERGED_T,
     DIVERGED_CLOSURE, MAX_D, MAX_REACH, CONSUMED_T, WORK_END, WORK_BEYOND_END, WORK_MIN,
 )
 
@@ -132,10 +132,18 @@ def _block(P, inv_mass, rear, front, v0, e0, contact, body, unloading, two_way, 
                 MS[m + X_ * W + k] += dt * MS[m + V_ * W + k]
                 MS[m + A_ * W + k] = 0.0
         for j in range(nm):
-            if two[j]:
-                n_rare = _two_way_lanes(Q, ST, MS, j, rr[j], ff[j], two_way)
+            # each law's code a constant in a copy of its loop (numba inlines the loops), so that LLVM
+            # drops the other laws from it: a loop that selects among the laws computes them all
+            if two[j] and two_way == PRANDTL:
+                n_rare = _two_way_lanes(Q, ST, MS, j, rr[j], ff[j], PRANDTL)
+            elif two[j]:
+                n_rare = _two_way_lanes(Q, ST, MS, j, rr[j], ff[j], CLIPPED)
+            elif unloading == ELASTIC:
+                n_rare = _one_way_lanes(Q, ST, MS, j, rr[j], ff[j], ELASTIC, inv_vs, inv_dt)
+            elif unloading == PAPER_SIGN:
+                n_rare = _one_way_lanes(Q, ST, MS, j, rr[j], ff[j], PAPER_SIGN, inv_vs, inv_dt)
             else:
-                n_rare = _one_way_lanes(Q, ST, MS, j, rr[j], ff[j], unloading, inv_vs, inv_dt)
+                n_rare = _one_way_lanes(Q, ST, MS, j, rr[j], ff[j], RIGID, inv_vs, inv_dt)
             if n_rare > 0:
                 _rare_lanes(Q, ST, MS, j, rr[j], ff[j], unloading, two_way, inv_vs, inv_dt, t)
             # both ends in one loop; what a barrier end (1/m = 0) gets is never read
@@ -288,7 +296,7 @@ def _lane_params(Q, q, k):
 
 # The vector loops: the single run's own common step (`lms.kernel.one_way_common`, `two_way_common`,
 # with the laws of `lms.laws`) in each lane, inlined by LLVM into the loop over the lanes.
-@jit
+@inlined
 def _one_way_lanes(Q, ST, MS, j, r, fr, unloading, inv_vs, inv_dt):
     """`lms.kernel.one_way_common` of member j in every lane: its new state, work, beyond-L work, rare."""
     W = _U
@@ -305,7 +313,7 @@ def _one_way_lanes(Q, ST, MS, j, r, fr, unloading, inv_vs, inv_dt):
     return n_rare
 
 
-@jit
+@inlined
 def _two_way_lanes(Q, ST, MS, j, r, fr, two_way):
     """`lms.kernel.two_way_common` of member j in every lane: its new state and sets, work, beyond-L work, rare."""
     W = _U
