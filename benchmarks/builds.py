@@ -47,3 +47,10 @@ def build(name, sources, edit=None):
         exec(compile(source, f"<{name} {stem}>", "exec"), module.__dict__)
         built[stem] = module
     return built
+
+
+def without_inline(stem, source):
+    """An `edit` for `build`: numba's inline="always" taken out (`lms.laws.inlined` made plain `jit`)."""
+    edited = source.replace(', inline="always")', ")")
+    assert stem != "laws" or edited != source, "no inline=\"always\" found in laws.py"
+    return edited

@@ -7,7 +7,11 @@ the paper's normal design, summary only, in interleaved rounds (alternating who 
 outputs must be equal bit for bit; it prints the medians in ns a step and A / B (above 1 when B, the
 package's, is faster). The README's single-run comparisons come from this script.
 
-Usage: python benchmarks/kernel_ab.py --source-a FILE [--unloading elastic] [--rounds 30] [--json FILE]
+`--no-inline-a` builds A from the package's own sources with numba's ``inline="always"`` taken out
+(`lms.laws.inlined` made plain `jit`): what that inlining is worth, measured.
+
+Usage: python benchmarks/kernel_ab.py (--source-a FILE | --no-inline-a) [--unloading elastic] [--rounds 30]
+       [--json FILE]
 """
 import argparse
 import statistics
@@ -27,16 +31,19 @@ import builds  # noqa: E402
 import record  # noqa: E402
 
 
-def build(name, path):
+def build(name, path, edit=None):
     """A kernel.py, with the package's laws.py it imports, as modules of their own, compiled in this process."""
     sources = builds.package_sources(kernel=path)
     del sources["lanes"]
-    return builds.build(name, sources)["kernel"]
+    return builds.build(name, sources, edit)["kernel"]
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--source-a", type=Path, required=True, help="the kernel.py build A is made from")
+    which = parser.add_mutually_exclusive_group(required=True)
+    which.add_argument("--source-a", type=Path, help="the kernel.py build A is made from")
+    which.add_argument("--no-inline-a", action="store_true",
+                       help="build A from the package's sources without numba's inline=\"always\"")
     parser.add_argument("--unloading", choices=lms.UNLOADING, default="elastic")
     parser.add_argument("--rounds", type=int, default=30)
     record.add_argument(parser)
@@ -59,7 +66,10 @@ def main():
                           np.empty((0, nm), np.int8), none1, *out)
         return time.perf_counter() - start, out
 
-    a, b = build("kernel_a", args.source_a), build("kernel_b", ROOT / "lms" / "kernel.py")
+    if args.no_inline_a:
+        args.source_a = ROOT / "lms" / "kernel.py"
+    a = build("kernel_a", args.source_a, builds.without_inline if args.no_inline_a else None)
+    b = build("kernel_b", ROOT / "lms" / "kernel.py")
     out_a, out_b = run(a)[1], run(b)[1]
     assert all(np.array_equal(x, y, equal_nan=True) for x, y in zip(out_a, out_b)), "the builds' outputs differ"
     times = {"a": [], "b": []}
@@ -68,10 +78,10 @@ def main():
             times[key].append(run(module)[0])
     ta, tb = (statistics.median(times[key]) / options.n_steps * 1e9 for key in ("a", "b"))
     print(f"{options.n_steps} steps ({options.unloading}), medians of {args.rounds} interleaved rounds: "
-          f"A (from {args.source_a}) {ta:.1f} ns a step, B (lms/kernel.py) {tb:.1f} ns; A / B = {ta / tb:.2f} "
+          f"A (from {args.source_a}{', without inline' if args.no_inline_a else ''}) {ta:.1f} ns a step, B (lms/kernel.py) {tb:.1f} ns; A / B = {ta / tb:.2f} "
           "(outputs equal bit for bit)")
     record.write(args.json, "kernel_ab", {
-        "source_a": str(args.source_a), "unloading": options.unloading, "steps": options.n_steps,
+        "source_a": str(args.source_a), "no_inline_a": args.no_inline_a, "unloading": options.unloading, "steps": options.n_steps,
         "rounds": args.rounds, "a_ns_per_step": ta, "b_ns_per_step": tb, "a_over_b": ta / tb,
         "outputs_equal_bit_for_bit": True})
 

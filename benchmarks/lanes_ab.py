@@ -6,12 +6,14 @@ LLVM told to use `--width-b` doubles a vector (`-force-vector-width`; 0 leaves L
 `--source-a FILE` builds A from another version of the file (an older one, from `git show`), with
 `--kernel-a FILE` the kernel.py it imports (default: the package's; give the same version's, as
 `git show` writes it, when its lanes.py needs that kernel). Each build compiles its own copies of
-laws.py, kernel.py and lanes.py (`benchmarks/builds.py`). Both
+laws.py, kernel.py and lanes.py (`benchmarks/builds.py`). `--no-inline-a` builds A without numba's
+``inline="always"`` (`lms.laws.inlined` made plain `jit`): what that inlining is worth. Both
 run the same designs in interleaved rounds; the outputs must be equal bit for bit; it prints the
 medians and their ratio. The README's block-size comparisons (16, 24, 32, 64 lanes) and its
 8-wide-vector figures come from this script.
 
 Usage: python benchmarks/lanes_ab.py [--lanes-a 16] [--lanes-b 32] [--width-b 0] [--source-a FILE] [--kernel-a FILE]
+       [--no-inline-a]
        [--designs 512] [--rounds 10] [--unloading elastic] [--bottoming B] [--two-way T] [--json FILE]
 """
 import argparse
@@ -35,10 +37,12 @@ from lms import layout  # noqa: E402
 from lms.simulate import largest_step  # noqa: E402
 
 
-def build(name, lanes, path=ROOT / "lms" / "lanes.py", kernel=None):
+def build(name, lanes, path=ROOT / "lms" / "lanes.py", kernel=None, inline=True):
     """A lanes.py (lms's, by default) as a module of its own with `lanes` designs a block, compiled here,
     with its own build of kernel.py (the package's, or the one given) and of the package's laws.py."""
     def edit(stem, source):
+        if not inline:
+            source = builds.without_inline(stem, source)
         if stem != "lanes":
             return source
         marker = "\nLANES = "
@@ -59,6 +63,7 @@ def main():
                         help="the lanes.py build A is made from (default: the package's)")
     parser.add_argument("--kernel-a", type=Path, default=None,
                         help="the kernel.py build A's lanes.py imports (default: the package's)")
+    parser.add_argument("--no-inline-a", action="store_true", help="build A without numba's inline=\"always\"")
     parser.add_argument("--designs", type=int, default=512)
     parser.add_argument("--rounds", type=int, default=10)
     # the reading: elastic unloading by default, as benchmarks/kernel_speed.py; the stack and the clipped
@@ -89,7 +94,7 @@ def main():
                          np.empty((0, 0, 0)), *out)
         return time.perf_counter() - start, out
 
-    a, b = build("lanes_a", args.lanes_a, args.source_a, args.kernel_a), build("lanes_b", args.lanes_b)
+    a, b = build("lanes_a", args.lanes_a, args.source_a, args.kernel_a, not args.no_inline_a), build("lanes_b", args.lanes_b)
     run(a)
     if args.width_b:
         ll.set_option("", f"-force-vector-width={args.width_b}")  # LLVM then remarks on every scalar loop
@@ -109,13 +114,14 @@ def main():
     ta, tb = (statistics.median(times[k]) / per * 1e9 for k in ("a", "b"))
     width = f", {args.width_b} doubles a vector" if args.width_b else ""
     source = "" if args.source_a == ROOT / "lms" / "lanes.py" else f", from {args.source_a}"
+    source += ", without inline" if args.no_inline_a else ""
     print(f"{args.designs} designs x {options.n_steps} steps ({options.unloading}, {options.bottoming}, "
           f"{options.two_way}), medians of {args.rounds} interleaved rounds, wall time "
           f"on {lms.kernel.numba_threads()} threads: A ({a.LANES} lanes{source}) {ta:.1f} ns a design-step, "
           f"B ({b.LANES} lanes{width}) {tb:.1f} ns; A / B = {ta / tb:.2f} (outputs equal bit for bit)")
     record.write(args.json, "lanes_ab", {
         "source_a": str(args.source_a.relative_to(ROOT) if args.source_a.is_relative_to(ROOT) else args.source_a),
-        "lanes_a": a.LANES, "lanes_b": b.LANES, "width_b": args.width_b, "designs": args.designs,
+        "kernel_a": str(args.kernel_a) if args.kernel_a else None, "no_inline_a": args.no_inline_a, "lanes_a": a.LANES, "lanes_b": b.LANES, "width_b": args.width_b, "designs": args.designs,
         "steps": options.n_steps, "rounds": args.rounds, "unloading": options.unloading,
         "bottoming": options.bottoming, "two_way": options.two_way, "threads": lms.kernel.numba_threads(),
         "a_ns_per_design_step": ta, "b_ns_per_design_step": tb, "a_over_b": ta / tb,

@@ -1,11 +1,12 @@
 """The batch integrator: designs side by side in SIMD lanes.
 
-`lms.kernel.run_single` steps one design, member after member, along the branches of its laws. A
-batch instead steps `LANES` designs at once: every array of the state has the designs as its
-innermost axis, and each law is written as a chain of selects (every branch computed, one kept), so
-that the compiler can run the loop over the lanes on vector registers. The selects compute the very
-expressions `lms.kernel` computes on its branches, in the same order, so that each design's numbers
-equal its `run_single` bit for bit (tests/test_energy.py, tests/test_lanes.py).
+`lms.kernel.run_single` steps one design, member after member. A batch instead steps `LANES`
+designs at once: every array of the state has the designs as its innermost axis, and its loops over
+the lanes call, lane by lane, the single run's own common steps (`lms.kernel.one_way_common`,
+`two_way_common`) and so the member laws of `lms.laws`, written once. Inlined into those loops, the
+laws' selects let the compiler run them on vector registers (LLVM picks the vector width for the
+CPU at hand), and each design's numbers equal its `run_single` bit for bit (tests/test_energy.py,
+tests/test_lanes.py).
 
 The few steps whose work needs an exact piece (a member engaging or letting go, crossing its
 crushable length, on a solid stack, a clipped mount along a bound) are flagged in the vector loop,

@@ -7,11 +7,13 @@ spring, the elastic line G(d) and its energy H(d), the envelope's area). `lms.ke
 (one design) and the vector loops of `lms.lanes` (designs side by side in SIMD lanes) call these
 same functions, so a batch row equals its single run bit for bit.
 
-Each law is written with branches, as the single run wants them (a select form, every branch
-computed and one kept, ran its step 1.7x slower: benchmarks/kernel_ab.py). In a batch's loop over
-the lanes the laws are inlined and LLVM's vectoriser if-converts their branches into selects, so
-the lanes run on vector registers and compute the very same expressions. The parameters of a member travel
-as a tuple of floats `p`, indexed by the column constants of `lms.layout`.
+The envelope and the one-way laws are written as selects (every branch computed, one kept:
+``a if c else b`` on plain numbers), down to the pick of the unloading law: the batch's loop over
+the lanes did not vectorise with them written as branches (LLVM's vectoriser turned those into no
+selects). The two-way laws keep their branches, which it does turn into selects. Either way the
+single run computes the very same expressions as the lanes, so it gets the same numbers. The
+parameters of a member travel as a tuple of floats `p`, indexed by the column constants of
+`lms.layout`.
 """
 from __future__ import annotations
 
@@ -23,7 +25,10 @@ from .layout import DP, DS, L, FP, FS, K, FB, KB, KUB, STACK, Z2S, KS, YB, ELAST
 jit = njit(cache=True, error_model="numpy")
 # numba's own inlining (its IR copied into the caller's before typing), for the few functions on a
 # step's path that LLVM, left to decide, keeps as calls: a call boundary passing the parameter tuple
-# costs more than the law. benchmarks/inline_ab.py builds the kernels with and without it.
+# costs more than the law, and a law left a call keeps the batch's lane loop from vectorising. Measured
+# with and without it in one process (`benchmarks/kernel_ab.py --no-inline-a`, `lanes_ab.py
+# --no-inline-a`): see the ratios in the commit that added it; without it run_single ran 2.6x slower
+# a step (288.8 against 112.0 ns of the kernel before lms.laws, which is at 101-110 ns with it).
 inlined = njit(cache=True, error_model="numpy", inline="always")
 
 

@@ -3,7 +3,7 @@
 Two kinds. `MUTANTS` break the set-up of a law at run time (a pytest plugin, loaded with
 ``-p mutants`` and the bug named in ``LMS_MUTANT``): a wrong column of the member table, a wrong
 option code. `SOURCE_MUTANTS` break the compiled law code itself: each is a one-line edit of
-``lms/kernel.py`` that tests/test_mutations.py applies to a copy of the package. Each is what a
+``lms/laws.py`` or ``lms/kernel.py`` that tests/test_mutations.py applies to a copy of the package. Each is what a
 plausible slip would do; the suite is proven only if each of them makes a test fail.
 """
 import os
@@ -67,13 +67,14 @@ def pytest_configure(config):
         MUTANTS[name]()
 
 
-# (what, the line as written in lms/kernel.py, the slip)
+# (what, the file, the line as written there, the slip)
 SOURCE_MUTANTS = {
-    "unloading_beyond_L_with_k": ("        ku = p[K] if dmax <= p[L] else p[KUB]", "        ku = p[K]"),
-    "prandtl_tension_bound_from_zt": ("        lo = zc - d", "        lo = zt - d"),
+    "unloading_beyond_L_with_k": ("lms/laws.py", "    ku = unloading_slope(dmax, p)", "    ku = p[K]"),
+    "prandtl_tension_bound_from_zt": ("lms/laws.py", "        lo = zc - d", "        lo = zt - d"),
     "stack_energy_without_its_steady_force": (
-        "    beyond = p[FB] * (e_new - e_old) + 0.5 * p[KB] * (e_new * e_new - e_old * e_old)",
+        "lms/kernel.py", "    beyond = p[FB] * (e_new - e_old) + 0.5 * p[KB] * (e_new * e_new - e_old * e_old)",
         "    beyond = 0.5 * p[KB] * (e_new * e_new - e_old * e_old)"),
-    "paper_sign_pulls_beyond_L": ("            return max(0.0, p[FB] + p[KB] * (d - p[L]))",
-                                  "            return min(1.0, max(-1.0, rate * inv_vs)) * (p[FB] + p[KB] * (d - p[L]))"),
+    "paper_sign_pulls_beyond_L": (
+        "lms/laws.py", "    sign = max(0.0, p[FB] + p[KB] * (d - p[L])) if d > p[L] else sign",
+        "    sign = min(1.0, max(-1.0, rate * inv_vs)) * (p[FB] + p[KB] * (d - p[L])) if d > p[L] else sign"),
 }

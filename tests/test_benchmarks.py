@@ -64,12 +64,12 @@ def test_lanes_ab_compares_two_builds_bit_for_bit(tmp_path):
     assert "A (16 lanes)" in out and "B (32 lanes)" in out and "(outputs equal bit for bit)" in out
     found = _record(tmp_path / "l.json", "lanes_ab", "a_ns_per_design_step", "b_ns_per_design_step", "a_over_b")
     assert (found["lanes_a"], found["lanes_b"], found["designs"]) == (16, 32, 40)
-    # build A from another version of the file: here one that asks LLVM for no wide vectors
-    other = tmp_path / "lanes_narrow.py"
+    # build A from another version of the file: here one whose block arrays are not cache-line aligned
+    other = tmp_path / "lanes_unaligned.py"
     source = (ROOT / "lms" / "lanes.py").read_text()
-    narrow = source.replace("_wide_vectors()\n", "pass\n")
-    assert narrow != source  # the other version differs (the A/B below compares two builds, not one twice)
-    other.write_text(narrow)
+    unaligned = source.replace("skip = ((64 - raw.ctypes.data % 64) % 64) // 8", "skip = 0")
+    assert unaligned != source  # the other version differs (the A/B below compares two builds, not one twice)
+    other.write_text(unaligned)
     out = _run("benchmarks/lanes_ab.py", "--source-a", str(other), "--lanes-a", "24", "--lanes-b", "24",
                "--designs", "30", "--rounds", "1")
     assert f"A (24 lanes, from {other})" in out and "(outputs equal bit for bit)" in out

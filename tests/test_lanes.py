@@ -6,8 +6,6 @@ middle of a block, and with the accelerations a history-keeping batch keeps.
 """
 import dataclasses
 import itertools
-import re
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -198,69 +196,6 @@ def test_block_arrays_start_on_a_cache_line():
         for _ in range(5):  # allocations land at different addresses
             a = lanes._aligned(n)
             assert a.shape == (n,) and a.ctypes.data % 64 == 0 and not a.any()
-
-
-def _attributes_of(ir, name_part):
-    """The attributes of the LLVM function whose name holds name_part: its define line's and its group's."""
-    define = next(line for line in ir.splitlines() if line.startswith("define") and name_part in line)
-    groups = dict(re.findall(r"^attributes (#\d+) = \{(.*)\}$", ir, flags=re.M))
-    return define.rsplit(")", 1)[1] + " ".join(groups.get(g, "") for g in re.findall(r"#\d+", define.rsplit(")", 1)[1]))
-
-
-def test_the_attribute_intrinsics_mark_their_caller():
-    from numba import njit
-
-    def wide_axpy(a, b):
-        lanes._wide_vectors()
-        lanes._kept_out_of_callers()
-        for i in range(a.shape[0]):
-            a[i] = 2.0 * a[i] + b[i]
-
-    def plain_axpy(a, b):
-        for i in range(a.shape[0]):
-            a[i] = 2.0 * a[i] + b[i]
-
-    for function in (wide_axpy, plain_axpy):
-        compiled = njit(function)
-        x = np.ones(64)
-        compiled(x, x.copy())
-        assert np.array_equal(x, np.full(64, 3.0))
-        attributes = _attributes_of("\n".join(compiled.inspect_llvm().values()), function.__name__)
-        marked = function is wide_axpy
-        assert ('"prefer-vector-width"="512"' in attributes) == marked and ("noinline" in attributes) == marked
-
-
-def test_the_block_runs_on_512_bit_vectors_on_avx512_and_only_with_the_attribute(tmp_path):
-    import importlib.util
-
-    import llvmlite.binding as ll
-
-    if not ll.get_host_cpu_features().get("avx512f", False):
-        pytest.skip("no AVX-512 on this CPU: the attribute changes nothing here")
-    path = Path(__file__).resolve().parent.parent / "benchmarks" / "lanes_ab.py"
-    spec = importlib.util.spec_from_file_location("lanes_ab_for_test", path)
-    lanes_ab = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(lanes_ab)
-    source = Path(lanes.__file__).read_text()
-    narrow_file = tmp_path / "lanes_without_wide_vectors.py"
-    assert source.count("        _wide_vectors()\n") == 4  # the block and its three lane laws
-    narrow_file.write_text(source.replace("        _wide_vectors()\n", "        pass\n"))
-    options = lms.Options(t_end_s=0.001)
-    inputs = arrays(random_designs(3, 5), options)
-    registers = {}
-    for name, path in (("wide", Path(lanes.__file__)), ("narrow", narrow_file)):
-        module = lanes_ab.build(f"lanes_{name}", lanes.LANES, path)
-        P, inv_mass, rear, front, v0, e0, contact = inputs
-        n, nm, nf = P.shape[0], P.shape[1], inv_mass.shape[1]
-        out = (np.empty((n, layout.N_SCALARS)), np.empty((n, nm, layout.N_MEMBER_SUMMARY)), np.empty((n, nf)),
-               np.empty((n, nf)))
-        module.run_lanes(*inputs, 0, *laws(options), np.empty(0, np.int64), np.empty((0, 0, 0)), *out)
-        asm = "\n".join(module._block.inspect_asm().values())
-        registers[name] = ("zmm" in asm, "ymm" in asm)
-    assert registers["wide"][0], "the block's loops are not 512 bits wide"
-    if registers["narrow"][0]:
-        pytest.skip("LLVM prefers 512-bit vectors on this CPU without being asked")
-    assert registers["narrow"][1]  # 256-bit vectors: the attribute is what widened them
 
 
 def test_a_batch_runs_with_numbas_jit_switched_off():

@@ -52,15 +52,15 @@ def test_closure_cannot_see_a_law_bug():
 
 @pytest.mark.parametrize("mutant", sorted(SOURCE_MUTANTS))
 def test_a_bug_planted_in_the_compiled_laws_fails_the_suite(mutant, tmp_path):
-    # a copy of the package with one line of lms/kernel.py changed, compiled afresh
+    # a copy of the package with one line of lms/laws.py or lms/kernel.py changed, compiled afresh
     copy = tmp_path / "src"
     shutil.copytree(ROOT / "lms", copy / "lms", ignore=shutil.ignore_patterns("__pycache__"))
     shutil.copytree(ROOT / "data", copy / "data")
-    kernel = copy / "lms" / "kernel.py"
-    line, slip = SOURCE_MUTANTS[mutant]
-    text = kernel.read_text()
-    assert text.count(line + "\n") == 1, f"{mutant}: the line to break is not in lms/kernel.py once"
-    kernel.write_text(text.replace(line + "\n", slip + "\n"))
+    where, line, slip = SOURCE_MUTANTS[mutant]
+    source = copy / where
+    text = source.read_text()
+    assert text.count(line + "\n") == 1, f"{mutant}: the line to break is not in {where} once"
+    source.write_text(text.replace(line + "\n", slip + "\n"))
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(copy), str(TESTS)]), "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
     where = subprocess.run([sys.executable, "-c", "import lms; print(lms.__file__)"], capture_output=True, text=True,
                            env=env, cwd=tmp_path, check=True).stdout.strip()
