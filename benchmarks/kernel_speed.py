@@ -104,7 +104,7 @@ def main():
         def kernels():
             budget = statistics.median([warm, *times["baseline"]])
             times["single"].append(spread(lambda: lms.simulate(design, options).peak_body_decel_g, budget))
-            times["history"].append(spread(lambda: lms.simulate(design, options).history, budget))
+            times["history"].append(spread(lambda: lms.simulate(design, options).to_pandas(), budget))
             times["batch"].append(clock(lambda: lms.simulate_batch(designs, options)) / len(designs))
 
         for contestant in ((baseline, kernels) if k % 2 == 0 else (kernels, baseline)):
@@ -131,7 +131,7 @@ def main():
         return
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     big = random_designs(design, 10_000, seed=1)
-    frame = lms.simulate_batch(big, options)
+    frame = lms.simulate_batch(big, options).to_pandas()
     after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     print(f"memory of a 10,000-design batch: peak resident set grew {(after - before) / 1024:.0f} MB "
           f"(its summary frame {frame.memory_usage(deep=True).sum() / 2**20:.1f} MB)")

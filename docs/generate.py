@@ -342,7 +342,7 @@ def laws_figure(path):
     Left: the front frame under the three unloading laws (bottoming elastic); right: the radiator,
     crushed far beyond its length, under the bottoming laws (rigid unloading), the solid stack's
     steep line clipped at the top of the axes. Each run at the step its laws allow
-    (`lms.model.simulate.at_its_step`).
+    (the default `lms.Options.step`).
     """
     import matplotlib
 
@@ -351,7 +351,6 @@ def laws_figure(path):
 
     import lms
     from lms.views import palette
-    from lms.model.simulate import at_its_step
 
     design = lms.load_dataset().design("normal")
     fig = Figure(figsize=(10, 5.0), layout="constrained")
@@ -363,8 +362,7 @@ def laws_figure(path):
         length = next(m.crush_length_m for m in design.members if m.id == member)
         top = bottom = right = 0.0
         for k, value in enumerate(values):
-            options = at_its_step(design, lms.Options(**{option: value, **fixed}))
-            h = lms.simulate(design, options).history
+            h = lms.simulate(design, lms.Options(**{option: value, **fixed})).to_pandas()
             d, f = h[f"deformation_{member}_m"], h[f"force_{member}_N"] / 1e3
             if value not in clipped:
                 top, bottom = max(top, float(f.max())), min(bottom, float(f.min()))

@@ -244,8 +244,8 @@ def build_parser():
     run.add_argument("--v0", default=None, metavar="V0", help="impact speed [m/s] (default: the dataset's)")
     run.add_argument("--t-end", default=defaults.t_end_s, metavar="S", help="crash duration [s]")
     run.add_argument("--dt", default=None, metavar="S",
-                     help=f"integration step [s] (default: {defaults.dt_s:g}, or the finer step an explicit law "
-                          "needs: paper-sign's regularized sign on strong members, a solid stack)")
+                     help=f"integration step [s], refused if an explicit law needs a finer one (default: the "
+                          f"largest step the laws allow, at most {defaults.dt_s:g}: Options(step='finest'))")
     run.add_argument("--record-every", default=defaults.record_every, metavar="N",
                      help="keep every n-th step in the history")
     run.add_argument("--history", metavar="FILE.csv", help="write the time history as CSV")
@@ -441,32 +441,33 @@ def _run(args):
     dt = Options().dt_s if args.dt is None else args.dt
     if args.t_end < dt:
         raise CliError(f"--t-end = {args.t_end:g}: expected at least one step of --dt = {dt:g} s")
+    # the one step policy (Options.step): no --dt, the largest step the laws allow; --dt, that step or a refusal
     options = Options(
         unloading=args.unloading, bottoming=args.bottoming, two_way=args.two_way, stiff_factor=args.stiff_factor,
         stack_stiffness_npm=args.stack_stiffness, sign_velocity_mps=args.sign_velocity, dt_s=dt,
-        t_end_s=args.t_end, record_every=args.record_every,
+        t_end_s=args.t_end, record_every=args.record_every, step="finest" if args.dt is None else "flag",
     )
     dataset = load_dataset(args.dataset)
     design = dataset.design(_mode(dataset, args.mode, args.dataset), gamma=args.gamma, v0_mps=args.v0)
     given = [flag for flag, value in (("--gamma", args.gamma), ("--v0", args.v0)) if value is not None]
     if args.dt is None:  # no step asked for: the largest the laws allow, the history as finely sampled
-        from lms.model.simulate import at_its_step
+        from lms.model.simulate import resolve_step
 
-        options = at_its_step(design, options)
+        options = resolve_step(design, options)
         automatic = f"dataset {args.dataset}, mode {args.mode}" + "".join(f", {flag}" for flag in given)
-    else:
+    else:  # refused below with the CLI's own message (the option named), before simulate would refuse it
         automatic = None
     _check_step(design, options, automatic, given)  # `given` is read only where the step is automatic
     with np.errstate(all="ignore"), warnings.catch_warnings():  # a diverging run is refused below, in one line
         warnings.simplefilter("ignore", RuntimeWarning)
         result = simulate(design, options)
-    summary = result.summary()
+    summary = result.to_dict()
     jsonout.clean(summary)  # a non-finite number is refused here, before anything is written or printed
-    text = jsonout.dumps(summary) if args.json else result.summary_table()
+    text = jsonout.dumps(summary) if args.json else result.to_text()
     if args.history or args.rerun:
-        _finite_history(result.history)
+        _finite_history(result.to_pandas())
     if args.history:
-        _wrote(write_atomic(Path(args.history), lambda path: result.history.to_csv(path, index=False)))
+        _wrote(write_atomic(Path(args.history), lambda path: result.to_pandas().to_csv(path, index=False)))
     if args.rerun:
         from lms.views import timeline
 
@@ -507,7 +508,7 @@ def _search(args):
     summary = {"mode": args.mode, "objective": found.objective, "start_objective": found.start_objective,
                "feasible": found.feasible, "evaluations": found.evaluations, "goals": goals,
                "energy_indices": {m.id: m.energy_index for m in found.design.members},
-               "result": found.result.summary()}
+               "result": found.result.to_dict()}
     text = jsonout.dumps(summary) if args.json else None
     jsonout.clean(summary)  # refuse non-finite numbers before anything is written
     if args.out:
@@ -527,7 +528,7 @@ def _search(args):
         print(f"  {r.kind:<11}{r.quantity:<38}{r.value:10.4g}  {r.sense} {r.limit:<8g}  {'yes' if r.met else 'NO'}")
     for member in found.design.members:
         print(f"  λ {member.id:<20} {design.member(member.id).energy_index:7.3f} -> {member.energy_index:7.3f}")
-    print(found.result.summary_table())
+    print(found.result.to_text())
     return 0
 
 
@@ -638,7 +639,7 @@ def _fit(args):
                               options=options, channels=channels, members=members, lengths=lengths,
                               speed_range_kmh=speed_range, popsize=args.popsize, maxiter=args.maxiter,
                               seed=args.seed, progress=progress)
-    summary = found.summary()
+    summary = found.to_dict()
     text = jsonout.dumps(summary)  # refuses non-finite numbers before anything is written
     if args.out:
         from lms.views import plots
@@ -700,7 +701,7 @@ def _predict(args):
     from lms.crashtests import predict as _predicting
     from lms.views import plots
     from lms.crashtests.read import KMH_PER_MPS
-    from lms.model.simulate import at_its_step
+    from lms.model.simulate import resolve_step
 
     _numbers(args, PREDICT_NUMBERS)
     # every option is checked before the dataset is read and before any warning about it
@@ -728,7 +729,7 @@ def _predict(args):
     if args.bottoming is not None:
         options = dataclasses.replace(options, bottoming=args.bottoming)
     # each speed runs at its own largest stable step: the finest of them sizes the prediction, before any run
-    finest, speed = min((at_its_step(_predicting.at_speed(design, v / KMH_PER_MPS), options).dt_s, v) for v in speeds)
+    finest, speed = min((resolve_step(_predicting.at_speed(design, v / KMH_PER_MPS), options).dt_s, v) for v in speeds)
     too_long = steps_problem(dataclasses.replace(options, dt_s=finest))
     if too_long:
         given = f"--t-end = {options.t_end_s:g}" if args.t_end is not None else f"t_end_s = {options.t_end_s:g} of {record}"

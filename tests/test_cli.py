@@ -257,7 +257,7 @@ def test_json_is_strict_and_rounded(capsys, monkeypatch):
     assert floats and all(float(f"{x:.12g}") == x for x in floats)
     assert out["options"]["sign_velocity_mps"] == 0.05
     # a non-finite number in a summary is refused, naming where it sits
-    monkeypatch.setattr(lms.CrashResult, "summary", lambda self: {"mode": "normal", "peak_body_decel_g": math.nan})
+    monkeypatch.setattr(lms.CrashResult, "to_dict", lambda self: {"mode": "normal", "peak_body_decel_g": math.nan})
     assert main(["run", "--mode", "normal", "--t-end", "0.01", "--json"]) == 2
     captured = capsys.readouterr()
     assert "summary.peak_body_decel_g = nan: expected a finite number" in captured.err and captured.out == ""
@@ -278,7 +278,8 @@ def test_help_shows_defaults(capsys):
     with pytest.raises(SystemExit):
         main(["run", "--help"])
     text = " ".join(capsys.readouterr().out.split())
-    assert "integration step [s] (default: 1e-05, or the finer step an explicit law needs" in text
+    assert ("integration step [s], refused if an explicit law needs a finer one (default: the largest step the laws "
+            "allow, at most 1e-05: Options(step='finest'))") in text
     assert "crash duration [s] (default: 0.15)" in text
     assert "law beyond the crush length L (default: elastic)" in text and "(default: None)" not in text
 
@@ -344,11 +345,11 @@ def test_a_step_too_fine_for_a_given_gamma_names_it_among_the_remedies(dataset, 
 
 def test_check_values_carry_no_rounding_noise(dataset, monkeypatch):
     result = lms.simulate(dataset.design("normal"), lms.Options(t_end_s=0.01))
-    summary = result.summary()
+    summary = result.to_dict()
     # what a design whose front absorbs nothing gives (lms search's README example)
     summary["checks"]["front_share_min"].update(value=1.845e-16, passed=False)
-    monkeypatch.setattr(type(result), "summary", lambda self: summary)
-    line = next(l for l in result.summary_table().splitlines() if "check front_share_min" in l)
+    monkeypatch.setattr(type(result), "to_dict", lambda self: summary)
+    line = next(l for l in result.to_text().splitlines() if "check front_share_min" in l)
     assert line.strip() == "check front_share_min        limit 0.65, value 0: FAIL", line
 
 

@@ -100,7 +100,7 @@ def test_the_lane_laws_are_inlined_into_the_block():
     module = _benchmark("lanes_ab").build("lanes_inlined", lanes.LANES)
     designs = [lms.load_dataset().design("normal")] * 3
     options = lms.Options(t_end_s=0.002)
-    P, _ = _tables(designs[0], designs, options)
+    P, _, _ = _tables(designs[0], designs, options)
     free, rear, front = designs[0].topology()
     inv_mass = 1.0 / np.array([[m.mass_kg for m in d.masses] for d in designs])[:, free]
     v0, e0, contact = (np.array([getattr(d, a) for d in designs], dtype=float)

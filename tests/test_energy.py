@@ -48,7 +48,7 @@ def options_for(design, record_every=None, **laws):
 
 def shadow(result):
     """Velocity Verlet's shadow term dt^2/8 sum(m a^2) at every recorded instant, over E0."""
-    h = result.history
+    h = result.to_pandas()
     dt = result.options.dt_s
     total = sum(m.mass_kg * h[f"a_{m.id}_mps2"] ** 2 for m in result.design.masses if not m.at_barrier)
     return dt**2 / 8 * total / result.e0_j
@@ -59,7 +59,7 @@ def member_kinks(result, j):
     from lms.model import kernel
     from lms.model.tables import member_table
 
-    h = result.history
+    h = result.to_pandas()
     P = member_table(result.design, result.options)
     member = result.design.members[j]
     d = h[f"deformation_{member.id}_m"].to_numpy()
@@ -96,7 +96,7 @@ def stack_jumps(result):
     from lms.model.layout import UNLOADING_CODES
     from lms.model.tables import member_table
 
-    h = result.history
+    h = result.to_pandas()
     P = member_table(result.design, result.options)
     code = UNLOADING_CODES[result.options.unloading]
     inv_vs = 1.0 / result.options.sign_velocity_mps
@@ -127,7 +127,7 @@ def jumps(result, member_id):
     from lms.model import kernel
     from lms.model.tables import member_table
 
-    h = result.history
+    h = result.to_pandas()
     j = result.design.member_ids.index(member_id)
     P = member_table(result.design, result.options)
     slope = max(P[j, kernel.K], P[j, kernel.KB], P[j, kernel.KUB])
@@ -138,7 +138,7 @@ def jumps(result, member_id):
 
 def assert_passive(result):
     """No member's work below zero beyond rounding, the half-steps of its law's jumps and its kinks."""
-    h = result.history
+    h = result.to_pandas()
     for j, member_id in enumerate(result.design.member_ids):
         slack = PASSIVE_TOL * result.e0_j + jumps(result, member_id) + member_kinks(result, j)
         assert np.all(h[f"work_{member_id}_J"].to_numpy() >= -slack), member_id
@@ -151,7 +151,7 @@ def assert_ledger(result):
     (`kinks`), and rounding.
     """
     assert result.options.record_every == 1
-    h = result.history
+    h = result.to_pandas()
     e0 = result.e0_j
     work = h[[f"work_{m}_J" for m in result.design.member_ids]].sum(axis=1)
     signed = (e0 - h["kinetic_energy_J"] - work - h["contact_loss_J"]) / e0
@@ -167,7 +167,7 @@ def test_closure_and_passivity(dataset, mode, unloading, bottoming, two_way):
     options = options_for(design, record_every=1, unloading=unloading, bottoming=bottoming, two_way=two_way)
     result = lms.simulate(design, options)
     assert_ledger(result)
-    h = result.history
+    h = result.to_pandas()
     e0 = result.e0_j
     for member in result.design.member_ids:
         if jumps(result, member)[-1] == 0.0:  # a law without jumps: no slack beyond rounding
@@ -220,7 +220,7 @@ def test_closure_across_a_stack_released_into_rigid_unloading(dataset):
     options = lms.Options(unloading="rigid", bottoming="stack", two_way="prandtl", stack_stiffness_npm=1e7, t_end_s=0.1,
                           dt_s=1e-5, record_every=1)
     result = lms.simulate(design, options)
-    h = result.history
+    h = result.to_pandas()
     work = h[[f"work_{m}_J" for m in design.member_ids]].sum(axis=1)
     off = np.abs((result.e0_j - h["kinetic_energy_J"] - work - h["contact_loss_J"]) / result.e0_j + shadow(result))
     assert (off - BOOKING_TOL - kinks(result)).max() > 5e-6  # kinks alone do not cover the jump: fails by 6e-6 E0
@@ -257,20 +257,30 @@ def test_history_keeping_batch_equals_single_runs(dataset):
     designs = [dataset.design("normal"), dataset.design("reversed").with_member("radiator", crush_length_m=0.4),
                dataset.design("normal", v0_mps=9.0).with_mass("engine", mass_kg=250.0)]
     options = lms.Options(t_end_s=0.1)
-    summary, t, acc = simulate_batch_accelerations(designs, ["engine", "body"], options)
-    pd.testing.assert_frame_equal(summary, lms.simulate_batch(designs, options))
+    batch = simulate_batch_accelerations(designs, ["engine", "body"], options)
+    assert isinstance(batch, lms.BatchResult) and len(batch) == len(designs)
+    pd.testing.assert_frame_equal(batch.to_pandas(), lms.simulate_batch(designs, options).to_pandas())
     for i, design in enumerate(designs):
         single = lms.simulate(design, options)
-        np.testing.assert_array_equal(t, single.history["t_s"].to_numpy())
+        np.testing.assert_array_equal(batch.t_s, single.to_pandas()["t_s"].to_numpy())
+        # the one-row summary of a single run is its row of the batch, bit for bit
+        pd.testing.assert_frame_equal(single.summary(), batch.to_pandas().iloc[[i]].reset_index(drop=True),
+                                      check_exact=True)
         for mass in ("body", "engine"):
-            np.testing.assert_array_equal(acc[mass][i], single.history[f"a_{mass}_mps2"].to_numpy())
+            np.testing.assert_array_equal(batch.accelerations[mass][i], single.to_pandas()[f"a_{mass}_mps2"].to_numpy())
+            # the labelled frame of a kept mass: one column per design, indexed by time
+            frame = batch.acceleration(mass)
+            assert frame.index.name == "t_s" and frame.columns.name == "design"
+            np.testing.assert_array_equal(frame[i].to_numpy(), batch.accelerations[mass][i])
+    with pytest.raises(KeyError, match="'bumper' was not kept"):
+        batch.acceleration("bumper")
     with pytest.raises(KeyError, match="unknown moving mass 'bumper'"):
         simulate_batch_accelerations(designs, ["bumper"], options)
 
 
 def assert_batch_equals_single(designs, options):
     """Every number of a batch row equals the single run of its design with the same options, exactly."""
-    batch = lms.simulate_batch(designs, options)
+    batch = lms.simulate_batch(designs, options).to_pandas()
     for i, design in enumerate(designs):
         row = batch.iloc[i]
         assert not row["failed"]
@@ -342,7 +352,7 @@ def test_summary_agrees_with_history(dataset, mode, options, start_beyond):
     design = dataset.design(mode)
     design = _with_start_beyond_length(design) if start_beyond else design
     result = lms.simulate(design, lms.Options(record_every=1, **options))
-    h = result.history
+    h = result.to_pandas()
     decel = -h["a_body_mps2"] / 9.80665
     assert result.peak_body_decel_g == decel.max()
     assert result.peak_time_s == h.loc[decel.idxmax(), "t_s"]
@@ -376,3 +386,26 @@ def test_batch_rejects_mixed_topologies(dataset):
     other = lms.Design(masses=design.masses, members=design.members[:-1], v0_mps=14.0)
     with pytest.raises(ValueError, match="another topology"):
         lms.simulate_batch([design, other])
+
+
+def test_one_step_policy_finest_equals_flag_at_the_same_step_and_flag_refuses_a_coarser_one(dataset):
+    from lms.model.simulate import resolve_step, step_limits
+
+    design = dataset.design("normal")
+    options = lms.Options(bottoming="stack", t_end_s=0.01)  # a solid stack needs a finer step than 1e-5 s
+    limit = min(step_limits(design, options).values())
+    assert options.step == "finest" and limit < options.dt_s
+    finest = lms.simulate(design, options)
+    assert finest.options == resolve_step(design, options) and finest.options.dt_s == limit
+    assert finest.options.record_every == round(options.record_every * options.dt_s / limit)
+    flagged = lms.simulate(design, dataclasses.replace(finest.options, step="flag"))
+    pd.testing.assert_frame_equal(finest.to_pandas(), flagged.to_pandas(), check_exact=True)
+    with pytest.raises(ValueError, match="dt_s = 1e-05 s is too coarse for bottoming='stack'"):
+        lms.simulate(design, dataclasses.replace(options, step="flag"))
+    # a batch: "finest" runs every design at the finest step any needs; "flag" marks the too coarse failed
+    batch = lms.simulate_batch([design, design], options)
+    assert batch.options.dt_s == limit and not batch.to_pandas()["failed"].any()
+    flagged = lms.simulate_batch([design], dataclasses.replace(options, step="flag")).to_pandas()
+    assert flagged["failed"].all() and "too coarse" in flagged["failure"][0]
+    with pytest.raises(ValueError, match="step = 'auto', expected one of finest, flag"):
+        lms.Options(step="auto")

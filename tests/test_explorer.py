@@ -94,7 +94,7 @@ def test_export_round_trips_through_the_loader(explorer, tmp_path):
     assert loaded.design("reversed").member("front_frame").energy_index == 0.025
     explorer.export_history_button.click()
     history = pd.read_csv(tmp_path / "mine" / "history-normal.csv")
-    assert np.allclose(history["v_body_mps"], explorer.result.history["v_body_mps"])
+    assert np.allclose(history["v_body_mps"], explorer.result.to_pandas()["v_body_mps"])
 
 
 def test_plots_are_one_vector_document_with_the_moving_data(explorer):
@@ -151,7 +151,7 @@ def test_a_crash_tests_body_pulse_overlays_the_deceleration_panel():
     after = pulse.index >= 0
     np.testing.assert_array_equal(measured.get_xdata(), pulse.index[after] * 1000)
     np.testing.assert_array_equal(measured.get_ydata(), pulse[after])
-    h = overlaid.result.history
+    h = overlaid.result.to_pandas()
     np.testing.assert_array_equal(filtered.get_ydata(), filtered_decel(h["t_s"], h["a_body_mps2"]))
     assert "test 10146, CFC 60" in overlaid.svg() and "test 10146" not in plain.svg()
     (acc, _), _ = overlaid._axes

@@ -51,7 +51,7 @@ def test_the_design_re_simulated_gives_the_scores_and_metrics_it_reports(camry, 
     assert fitted.objective < fitted.start.objective
     # independently: simulate, filter as the test is filtered (zeros before first contact), rate
     result = lms.simulate(fitted.design, fitted.comparison.options)
-    h = result.history
+    h = result.to_pandas()
     t = h["t_s"].to_numpy()
     step = t[1] - t[0]
     lead = int(round(pulse.LEAD_S / step))
@@ -351,7 +351,7 @@ def test_filtered_decel_of_a_batch_equals_each_record(fitted):
 def test_the_report_section_states_the_fit_its_scores_and_predictions(fitted):
     from lms.views import report
 
-    summary = {**fitted.summary(), "predictions": predict.records(fitted.predictions())}
+    summary = {**fitted.to_dict(), "predictions": predict.records(fitted.predictions())}
     text = report.crash_test_section({"summary": summary, "figures": {"overlay": "figures/crash-test/fit_overlay.png"}})
     body = fitted.ratings["body"]
     assert "## Crash test: the LMS fitted to NHTSA test 10146" in text
@@ -366,7 +366,7 @@ def test_the_report_section_states_the_fit_its_scores_and_predictions(fitted):
 
 
 def test_limitations_are_drawn_from_the_numbers(fitted):
-    summary = fitted.summary()
+    summary = fitted.to_dict()
     rows = predict.records(fitted.predictions())
     fit_row = next(r for r in rows if r["kind"] == "fit")
     calm = dict(fit_row, kind="prediction", speed_kmh=30.0, v0_mps=30 / 3.6, max_crush_ratio=0.5,

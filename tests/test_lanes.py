@@ -41,7 +41,7 @@ def random_designs(seed, n=N_DESIGNS):
 
 def arrays(designs, options):
     first = designs[0]
-    P, _ = _tables(first, designs, options)
+    P, _, _ = _tables(first, designs, options)
     for i, design in enumerate(designs):  # the tables built at once are each design's own, exactly
         assert np.array_equal(P[i], member_table(design, options)), i
     free, rear, front = first.topology()
@@ -168,11 +168,12 @@ def test_failures_of_a_finite_ledger_and_of_a_whole_block():
 def test_a_batch_flags_the_designs_a_single_run_refuses(unloading, bottoming):
     from lms.model.simulate import check_step, step_limits
 
-    options = lms.Options(unloading=unloading, bottoming=bottoming, t_end_s=0.002, stack_stiffness_npm=1e8)
+    options = lms.Options(unloading=unloading, bottoming=bottoming, t_end_s=0.002, stack_stiffness_npm=1e8,
+                          step="flag")
     designs = random_designs(5, 12)
     limits = sorted(min(step_limits(d, options).values()) for d in designs)
     options = dataclasses.replace(options, dt_s=limits[6])  # at one design's limit: some run, some are refused
-    frame = lms.simulate_batch(designs, options)
+    frame = lms.simulate_batch(designs, options).to_pandas()
     for design, (_, row) in zip(designs, frame.iterrows()):
         try:
             check_step(design, options)
@@ -269,11 +270,12 @@ def test_a_batch_runs_with_numbas_jit_switched_off():
     import sys
 
     code = ("import lms; d = lms.load_dataset().design('normal'); o = lms.Options(t_end_s=0.001); "
-            "f = lms.simulate_batch([d, d.with_member('radiator', energy_index=0.1)], o); "
+            "f = lms.simulate_batch([d, d.with_member('radiator', energy_index=0.1)], o).to_pandas(); "
             "print(repr(f['peak_body_decel_g'].tolist()))")
     done = subprocess.run([sys.executable, "-c", code], env={**__import__("os").environ, "NUMBA_DISABLE_JIT": "1"},
                           capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
     design = lms.load_dataset().design("normal")
-    compiled = lms.simulate_batch([design, design.with_member("radiator", energy_index=0.1)], lms.Options(t_end_s=0.001))
+    compiled = lms.simulate_batch([design, design.with_member("radiator", energy_index=0.1)],
+                                lms.Options(t_end_s=0.001)).to_pandas()
     assert done.stdout.strip() == repr(compiled["peak_body_decel_g"].tolist())

@@ -53,7 +53,7 @@ def test_linear_spring(unloading):
     design = one_mass(m, v0, [member("crusher", length=length, p=1.0, energy_index=lam)], gamma=gamma)
     assert lms.tune(design).stiffness_npm[0] == pytest.approx(k, rel=1e-12)
     result = run(design, t_end=1.2 * math.pi / omega, unloading=unloading)
-    h = result.history
+    h = result.to_pandas()
     i = h["x_body_m"].idxmax()
     assert h["x_body_m"].max() == pytest.approx(v0 / omega, rel=1e-6)
     assert h.loc[i, "t_s"] == pytest.approx(0.5 * math.pi / omega, abs=2e-5)
@@ -78,7 +78,7 @@ def test_constant_force_crusher():
     # The whole elastic ramp (dp = 2e-5 m) falls inside the first contact step, so a fixed-step
     # integrator sees the force switch on somewhere within that step: up to V0 dt of extra travel
     # and dt of extra time, and nothing more.
-    assert result.history["x_body_m"].max() == pytest.approx(stop_distance, abs=v0 * dt)
+    assert result.to_pandas()["x_body_m"].max() == pytest.approx(stop_distance, abs=v0 * dt)
     assert result.body_stop_s == pytest.approx(m * v0 / force + p * length / v0, abs=dt)
     assert result.peak_body_decel_g == pytest.approx(force / m / G, rel=1e-9)
 
@@ -87,7 +87,7 @@ def test_clearance_delays_contact():
     m, v0, clearance = 100.0, 10.0, 0.05
     design = one_mass(m, v0, [member("crusher", length=1.0, p=0.5, energy_index=0.1, clearance=clearance)])
     dt = 1e-5
-    h = run(design, dt=dt, t_end=0.02).history
+    h = run(design, dt=dt, t_end=0.02).to_pandas()
     first = h.loc[h["force_crusher_N"] > 0, "t_s"].iloc[0]
     assert clearance / v0 <= first <= clearance / v0 + dt
     before = h[h["t_s"] < clearance / v0]
@@ -99,8 +99,8 @@ def test_mass_at_barrier_is_contact_loss():
     result = lms.simulate(design, lms.Options(t_end_s=0.01))
     assert result.contact_loss_j == pytest.approx(0.5 * 20.0 * 100.0)
     assert result.e0_j == pytest.approx(0.5 * 120.0 * 100.0)
-    assert np.all(result.history["x_bumper_m"] == 0.0)
-    assert np.allclose(result.history["contact_loss_J"], 1000.0, rtol=1e-12)
+    assert np.all(result.to_pandas()["x_bumper_m"] == 0.0)
+    assert np.allclose(result.to_pandas()["contact_loss_J"], 1000.0, rtol=1e-12)
 
 
 # -- unloading after yield ------------------------------------------------------------------------
@@ -136,7 +136,7 @@ def test_elastic_unloading_rebounds_with_the_stored_energy():
     assert result.masses.loc["body", "v_end_mps"] == pytest.approx(-rebound, rel=1e-4)
     assert result.members.loc["crusher", "energy_fraction"] == pytest.approx(1 - 0.5 * m * rebound**2 / e0, rel=1e-5)
     # on the way back the force is F_s - k (dmax - d), down to zero at dmax - F_s / k
-    h = result.history
+    h = result.to_pandas()
     back = h[(h["v_body_mps"] < -0.01) & (h["force_crusher_N"] > 0)]
     expected = fs - k * (dmax - back["deformation_crusher_m"])
     assert np.allclose(back["force_crusher_N"], expected, rtol=0, atol=2e-3 * fs)
@@ -151,7 +151,7 @@ def test_rigid_unloading_keeps_all_the_work():
     assert result.members.loc["crusher", "max_deformation_m"] == pytest.approx(dmax, rel=1e-5)
     assert result.masses.loc["body", "rebound_mps"] <= fs / m * dt
     assert result.members.loc["crusher", "energy_fraction"] == pytest.approx(1.0, abs=(fs / m * dt / YIELD["v0"]) ** 2)
-    h = result.history
+    h = result.to_pandas()
     assert np.all(h.loc[h["t_s"] > result.body_stop_s + 2 * dt, "force_crusher_N"] == 0.0)
 
 
@@ -174,7 +174,7 @@ def test_paper_sign_pulls_on_rebound_and_dissipates_its_loop():
     x_mid = fa / kb  # halfway back: the equilibrium of the return swing
     assert dp < x_mid < x1 < 2.0
     result = run(design, dt=1e-5, t_end=0.8, unloading="paper-sign")
-    h = result.history
+    h = result.to_pandas()
     x = h["x_body_m"].to_numpy()
     v = h["v_body_mps"].to_numpy()
     first = int(np.argmax(v <= 0))
@@ -224,7 +224,7 @@ def test_bottoming_law_beyond_the_length(bottoming, slope_of):
     e = _beyond_travel(fs, slope, excess)
     length = BEYOND["length"]
     result = run(design, unloading="rigid", bottoming=bottoming, stiff_factor=10.0, stack_stiffness_npm=STACK_K)
-    h = result.history
+    h = result.to_pandas()
     row = result.members.loc["crusher"]
     assert row["max_deformation_m"] == pytest.approx(length + e, rel=1e-4)
     assert row["max_crush_ratio"] == pytest.approx((length + e) / length, rel=1e-4)
@@ -278,7 +278,7 @@ def test_paper_sign_beyond_the_length_follows_the_bottoming_law_and_never_pulls(
     # carries no tension; back inside L the sign law pulls (F = -F_s while drawn apart).
     design, fs, k, e0, excess = beyond_case()
     result = run(design, unloading="paper-sign", bottoming="elastic")
-    h = result.history
+    h = result.to_pandas()
     length = BEYOND["length"]
     past = h[h["deformation_crusher_m"] > length]
     assert len(past) > 100
@@ -300,7 +300,7 @@ def test_idle_bottoming_lets_the_mass_through():
     speed = math.sqrt(2 * excess / BEYOND["m"])
     assert result.masses.loc["body", "v_end_mps"] == pytest.approx(speed, rel=2e-3)  # F_s acts for part of a step
     assert result.body_stop_s is None
-    assert result.history["work_beyond_length_crusher_J"].abs().max() == 0.0
+    assert result.to_pandas()["work_beyond_length_crusher_J"].abs().max() == 0.0
     assert result.members.loc["crusher", "energy_fraction"] == pytest.approx(BEYOND["lam"], rel=2e-3)
 
 
@@ -312,7 +312,7 @@ def test_warnings_name_the_member_and_the_share():
     text = " | ".join(result.warnings)
     assert f"Crusher crushed to {ratio:.2f} L" in text
     assert f"{100 * excess / e0:.1f} % of E0 absorbed beyond" in text
-    assert result.summary()["warnings"] == result.warnings
+    assert result.to_dict()["warnings"] == result.warnings
     inside = run(one_mass(100.0, 10.0, [member("crusher", length=1.0, p=0.2, q=0.5, s=1.5, energy_index=1.0)],
                           gamma=1.25))
     assert inside.warnings == []
@@ -344,7 +344,7 @@ def test_two_way_member_compression_tension_cycle(two_way):
     e0 = 0.5 * TWO["m"] * TWO["v0"] ** 2
     x1 = (-fa + math.sqrt(fa**2 + 2 * kb * (e0 + fa * dp / 2))) / kb
     result = run(design, dt=2e-5, t_end=4.5, two_way=two_way)
-    h = result.history
+    h = result.to_pandas()
     x = h["x_body_m"].to_numpy()
     v = h["v_body_mps"].to_numpy()
     turns = np.nonzero(np.sign(v[1:]) != np.sign(v[:-1]))[0] + 1
@@ -388,7 +388,7 @@ def test_prandtl_tension_yield_restarts_the_envelope_from_the_compressive_set():
     design = one_mass(m, v0, [mount, spring], gamma=1.0)
     fs, fp, k = hand_tuning(1.0, length, p, q, s_, m, v0)
     result = run(design, dt=1e-5, t_end=2.0)
-    h = result.history
+    h = result.to_pandas()
     x = h["x_body_m"].to_numpy()
     v = h["v_body_mps"].to_numpy()
     turn = int(np.argmax(v <= 0))
@@ -414,7 +414,7 @@ def test_prandtl_pulls_back_through_zero_at_its_set():
     e0 = 0.5 * m * v0**2
     dmax = dp + (e0 - 0.5 * fs * dp) / fs
     result = run(design, t_end=1.0, two_way="prandtl")
-    h = result.history
+    h = result.to_pandas()
     late = h[h["t_s"] > 0.5]
     assert late["x_body_m"].max() == pytest.approx(dmax, rel=1e-4)
     assert late["x_body_m"].min() == pytest.approx(dmax - 2 * dp, rel=1e-3)
@@ -440,7 +440,7 @@ def test_internal_forces_balance_momentum():
     ]
     design = lms.Design(masses=masses, members=members, v0_mps=12.0)
     for unloading in lms.UNLOADING:
-        h = run(design, t_end=0.15, unloading=unloading).history
+        h = run(design, t_end=0.15, unloading=unloading).to_pandas()
         momentum = 300.0 * h["v_body_mps"] + 120.0 * h["v_engine_mps"]
         impulse = np.concatenate([[0.0], np.cumsum(0.5 * (h["barrier_force_N"].to_numpy()[1:]
                                                           + h["barrier_force_N"].to_numpy()[:-1]) * 1e-5)])

@@ -143,18 +143,18 @@ def test_batch_fields_equal_explicit_designs_bit_for_bit(fwd):
                fwd.with_member("radiator", energy_index=0.2)]
     designs[2] = lms.Design(masses=designs[2].masses, members=designs[2].members, v0_mps=fwd.v0_mps, gamma=1.7)
     options = lms.Options(t_end_s=0.05, unloading="elastic")
-    explicit, t, acc = simulate_batch_accelerations(designs, ["body", "engine"], options)
+    explicit = simulate_batch_accelerations(designs, ["body", "engine"], options)
     fields = {f: np.array([[getattr(m, f) for m in d.members] for d in designs]) for f in
               ("crush_length_m", "p", "q", "s", "energy_index", "clearance_m")}
-    summary, t2, acc2 = simulate_batch_fields(fwd, fields, [d.gamma for d in designs], ["body", "engine"], options)
-    pd.testing.assert_frame_equal(summary, explicit)
-    np.testing.assert_array_equal(t, t2)
+    arrays = simulate_batch_fields(fwd, fields, [d.gamma for d in designs], ["body", "engine"], options)
+    pd.testing.assert_frame_equal(arrays.to_pandas(), explicit.to_pandas())
+    np.testing.assert_array_equal(explicit.t_s, arrays.t_s)
     for m in ("body", "engine"):
-        np.testing.assert_array_equal(acc[m], acc2[m])
+        np.testing.assert_array_equal(explicit.accelerations[m], arrays.accelerations[m])
     # a row that breaks a member's rule is refused with its reason, the others run
     bad = {**fields, "p": fields["p"].copy()}
     bad["p"][1, 0] = 0.0
-    summary, _, _ = simulate_batch_fields(fwd, bad, [d.gamma for d in designs], ["body"], options)
+    summary = simulate_batch_fields(fwd, bad, [d.gamma for d in designs], ["body"], options).to_pandas()
     assert summary["failed"].tolist() == [False, True, False] and "p" in summary["failure"][1]
 
 
@@ -167,7 +167,7 @@ def test_an_elastic_spring_returns_all_it_stored():
                         energy_index=1.0)
     design = lms.Design(masses=masses, members=(member,), v0_mps=10.0, gamma=2.0)
     result = lms.simulate(design, lms.Options(unloading="elastic", t_end_s=0.3))  # contact lasts π / ω = 0.222 s
-    assert result.history["deformation_spring_m"].max() == pytest.approx(1.0 / np.sqrt(2.0), rel=1e-3)
+    assert result.to_pandas()["deformation_spring_m"].max() == pytest.approx(1.0 / np.sqrt(2.0), rel=1e-3)
     assert fit.energy_returned(result)["spring"] == pytest.approx(1.0, abs=1e-3)
     assert result.members.loc["spring", "energy_fraction"] == pytest.approx(0.0, abs=1e-3)
 
@@ -181,7 +181,7 @@ def test_car_rebound_is_the_moving_masses_momentum_by_hand():
               lms.Mass("bumper", "Bumper", 5.0, at_barrier=True))
     history = pd.DataFrame({"v_body_mps": [5.0, -2.0], "v_engine_mps": [5.0, 1.0], "v_bumper_mps": [0.0, 0.0],
                             "barrier_force_N": [1e5, 0.0]})
-    result = SimpleNamespace(history=history, design=SimpleNamespace(masses=masses))
+    result = SimpleNamespace(to_pandas=lambda: history, design=SimpleNamespace(masses=masses))
     assert predict.car_rebound(result) == (pytest.approx(1.25, rel=1e-15), True)
     history.loc[1, "barrier_force_N"] = 10.0
     assert predict.car_rebound(result)[1] is False
@@ -198,7 +198,7 @@ def test_an_elastic_car_leaves_with_its_momentum_while_its_body_vibrates():
                           energy_index=0.3, two_way=True))
     design = lms.Design(masses=masses, members=members, v0_mps=10.0, gamma=2.0)
     result = lms.simulate(design, lms.Options(unloading="elastic", t_end_s=0.6))
-    h = result.history
+    h = result.to_pandas()
     free = h.index[h["barrier_force_N"] == 0.0]
     after = h.loc[free[free > h["barrier_force_N"].idxmax()]]
     com = -(100.0 * after["v_body_mps"] + 50.0 * after["v_engine_mps"]) / 150.0
@@ -218,7 +218,7 @@ def test_permanent_set_by_hand():
                         energy_index=1.0, clearance_m=0.05)
     design = lms.Design(masses=masses, members=(member,), v0_mps=10.0, gamma=1.5)
     result = lms.simulate(design, lms.Options(unloading="elastic", t_end_s=0.3))
-    d_max = result.history["deformation_crush_m"].max()
+    d_max = result.to_pandas()["deformation_crush_m"].max()
     residual, sets = fit.permanent_set(result)
     # to one record interval (1e-4 s) of the unloading at the rebound speed (below 10 m/s): 1 mm
     assert sets["crush"] == pytest.approx(d_max - 0.1, abs=1e-3)
@@ -244,8 +244,8 @@ def test_range_violations_by_hand(camry_reference):
     late["p"][0, j] = late["q"][0, j] = 0.95
     over, _, checks = fit.range_violations(design, late, np.array([design.gamma]), c.options, (30.0, 70.0), plastic)
     v30 = 30.0 / 3.6
-    summary, _, _ = simulate_batch_fields(dataclasses.replace(design, v0_mps=v30), late,
-                                          np.array([design.gamma * (design.v0_mps / v30) ** 2]), (), c.options)
+    summary = simulate_batch_fields(dataclasses.replace(design, v0_mps=v30), late,
+                                    np.array([design.gamma * (design.v0_mps / v30) ** 2]), (), c.options).to_pandas()
     ratio = summary["max_crush_ratio_radiator"].iloc[0]
     assert ratio < 0.95 and over[0, plastic.index("radiator")] == pytest.approx((0.95 - ratio) / 0.95, rel=1e-12)
     row = dict((ch[0], ch) for ch in checks)["crush_ratio_at_30_kmh_radiator"]
@@ -253,8 +253,8 @@ def test_range_violations_by_hand(camry_reference):
     # planted: at 150 km/h the members pass their lengths, as lms.studies.search.member_violations says
     over, _, _ = fit.range_violations(design, one, np.array([design.gamma]), c.options, (30.0, 150.0), plastic)
     v150 = 150.0 / 3.6
-    summary, _, _ = simulate_batch_fields(dataclasses.replace(design, v0_mps=v150), one,
-                                          np.array([design.gamma * (design.v0_mps / v150) ** 2]), (), c.options)
+    summary = simulate_batch_fields(dataclasses.replace(design, v0_mps=v150), one,
+                                    np.array([design.gamma * (design.v0_mps / v150) ** 2]), (), c.options).to_pandas()
     top = lms.studies.search.member_violations(summary, design.member_ids, 1.0, 0.01)
     assert top.sum() > 0 and over[0, len(plastic):].tolist() == top[0].tolist()
 
@@ -278,10 +278,10 @@ def test_energy_returned_counts_every_swing(paper):
     result = lms.simulate(paper, lms.Options(unloading="elastic"))
     returned = fit.energy_returned(result)
     for m in paper.member_ids:
-        work = result.history[f"work_{m}_J"].to_numpy()
+        work = result.to_pandas()[f"work_{m}_J"].to_numpy()
         assert returned[m] >= (work.max() - work[-1]) / result.e0_j - 1e-15
     # a mount that swings gives back more than its largest work less its last
-    mount = result.history["work_transmission_mount_J"].to_numpy()
+    mount = result.to_pandas()["work_transmission_mount_J"].to_numpy()
     assert returned["transmission_mount"] > (mount.max() - mount[-1]) / result.e0_j
 
 
@@ -578,7 +578,7 @@ def test_a_run_too_short_for_a_permanent_set_is_reported_not_judged():
                          maxiter=1)
     target = next(t for t in found.comparison.targets() if t["target"].startswith("residual"))
     assert target["simulated"] is None and target["met"] is False
-    summary = json.loads(jsonout.dumps(found.summary()))
+    summary = json.loads(jsonout.dumps(found.to_dict()))
     assert summary["errors"]["residual_crush"] is None
     assert any("not judged" in line for line in fit.limitations(summary))
 

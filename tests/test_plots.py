@@ -183,3 +183,93 @@ def test_sensitivity_uses_the_mode_palette(dataset):
         assert mcolors.same_color(normal.get_color(), palette.MODE_COLORS["normal"])
         assert mcolors.same_color(reversed_.get_color(), palette.MODE_COLORS["reversed"])
         assert normal.get_linestyle() != reversed_.get_linestyle()
+
+
+# -- every figure draws into the Axes it is given and returns their figure ---------------------------
+
+def _host(n=1):
+    """A figure of someone else's, with `n` Axes to draw into."""
+    from matplotlib.figure import Figure
+
+    fig = Figure()
+    return fig, [fig.add_subplot(1, n, k + 1) for k in range(n)]
+
+
+@pytest.mark.parametrize("make", [plots.displacements, plots.velocities, plots.body_acceleration, plots.strong_crush,
+                                  plots.weak_crush])
+def test_one_panel_result_figures_draw_into_a_given_axes(results, make):
+    fig, (ax,) = _host()
+    assert make(results, ax=ax) is fig
+    assert ax.get_lines() and fig.axes == [ax]
+    overlay, (ax,) = _host()
+    assert plots.variant_overlay(results, "x_body_m", "x [m]", "body", ax=ax) is overlay and ax.get_lines()
+
+
+def test_multi_panel_result_figures_draw_into_given_axes(results):
+    one = results["normal"]
+    fig, axes = _host(2)
+    assert plots.energy(results, axes=axes) is fig and all(ax.collections for ax in axes)
+    fig, axes = _host(2)
+    assert plots.energy_split(results, axes=axes) is fig and all(ax.patches for ax in axes)
+    fig, axes = _host(len(one.design.members))
+    assert plots.force_paths(one, axes=axes) is fig and all(len(ax.get_lines()) == 2 for ax in axes)
+    with pytest.raises(ValueError, match="expected 2 Axes, one per panel; got 1"):
+        plots.energy(results, axes=axes[:1])
+
+
+def test_a_result_plots_each_kind_of_figure_by_name(results):
+    from lms.model.result import PLOT_KINDS
+
+    one = results["normal"]
+    assert set(PLOT_KINDS) == {"displacements", "velocities", "body_acceleration", "strong_crush", "weak_crush",
+                               "energy", "energy_split", "force_paths"}
+    for kind in PLOT_KINDS:
+        fig = one.plot(kind)
+        assert fig.axes and fig.savefig  # a matplotlib Figure of its own
+    host, (ax,) = _host()
+    assert one.plot("body_acceleration", ax=ax) is host and ax.get_lines()
+    with pytest.raises(KeyError, match="plot kind 'crush'; known: displacements"):
+        one.plot("crush")
+
+
+def test_study_figures_draw_into_given_axes(dataset):
+    table = study.sensitivity(dataset, lms.Options(t_end_s=0.02), dts=(2e-5, 1e-5), gammas=(1.0,))
+    fig, axes = _host(4)
+    assert plots.sensitivity_plot(table, axes=axes) is fig and all(ax.get_lines() for ax in axes)
+
+
+def test_prediction_figure_draws_into_given_axes():
+    import pandas as pd
+
+    table = pd.DataFrame({"speed_kmh": [30.0, 50.0], "kind": ["prediction", "fit"], "peak_g": [20.0, 30.0],
+                          "dynamic_crush_m": [0.3, 0.5], "rebound_mps": [1.0, 1.5], "restitution": [0.1, 0.12]})
+    fig, axes = _host(4)
+    assert plots.predictions_plot(table, axes=axes) is fig and all(ax.get_lines() for ax in axes)
+
+
+def test_sweep_figures_draw_into_given_axes():
+    import pandas as pd
+
+    from lms.views import sweep_plots
+
+    indices = pd.DataFrame({"output": ["o"] * 2, "parameter": ["a:p", "b:q"], "S1": [0.1, 0.2], "S1_conf": [0.01] * 2,
+                            "ST": [0.2, 0.3], "ST_conf": [0.02] * 2})
+    fig, (ax,) = _host()
+    assert sweep_plots.sensitivity_bars(indices, "o", ax=ax) is fig and ax.patches
+    fig, axes = _host(1)
+    assert sweep_plots.sensitivity_panel(indices, ["o"], axes=axes) is fig and axes[0].patches
+    convergence = pd.DataFrame({"output": ["o"] * 2, "parameter": ["a:p"] * 2, "n": [8, 16], "ST": [0.1, 0.2],
+                                "ST_conf": [0.01] * 2})
+    fig, axes = _host(1)
+    assert sweep_plots.convergence_plot(convergence, ["o"], axes=axes) is fig and axes[0].get_lines()
+    morris = pd.DataFrame({"output": ["o"], "parameter": ["a:p"], "mu_star": [1.0], "mu_star_conf": [0.1],
+                           "sigma": [0.5]})
+    fig, axes = _host(1)
+    assert sweep_plots.morris_plot(morris, ["o"], axes=axes) is fig and axes[0].get_lines()
+    frame = pd.DataFrame({"failed": [False] * 4, "p": np.arange(4.0), "o": np.arange(4.0) ** 2})
+    fig, axes = _host(1)
+    assert sweep_plots.scatter_matrix(frame, ["p"], ["o"], axes=axes) is fig and axes[0].collections
+    fig, (ax,) = _host()
+    feasible = pd.DataFrame({"peak_body_decel_g": [20.0, 25.0], "front_share": [0.5, 0.6],
+                             "max_crush_ratio": [0.5, 0.7]})
+    assert sweep_plots.pareto_plot(feasible, feasible, ax=ax) is fig and ax.collections

@@ -233,14 +233,14 @@ def test_metrics_reject_bad_input():
         pulse_metrics(t, t, 10.0, gravity=9.8)
 
 
-def test_to_dict_and_to_frame():
+def test_to_dict_summary_and_to_pandas():
     t = np.arange(3001) * 1e-4
     m = pulse_metrics(t, np.where(t < 0.1, 20.0, 0.0), 15.0)
     d = m.to_dict()
-    assert "history" not in d and d["v0_mps"] == 15.0
-    frame = pd.concat([m.to_frame("a"), m.to_frame("b")])
+    assert "_history" not in d and d["v0_mps"] == 15.0
+    frame = pd.concat([m.summary("a"), m.summary("b")])
     assert list(frame.index) == ["a", "b"] and list(frame.columns) == list(d)
-    assert list(m.history.columns) == ["t_s", "decel_g", "velocity_mps", "displacement_m"]
+    assert list(m.to_pandas().columns) == ["t_s", "decel_g", "velocity_mps", "displacement_m"]
 
 
 # --- NHTSA test 10146 against an independent implementation ----------------------------------------------
@@ -299,14 +299,14 @@ def simulated():
 
 def test_from_result_matches_the_simulation(simulated):
     m = from_result(simulated)
-    h = simulated.history
+    h = simulated.to_pandas()
     assert m.v0_mps == simulated.design.v0_mps
     # the history keeps every 10th step; the result's summary looks at every step
     assert m.peak_g == pytest.approx(simulated.peak_body_decel_g, rel=5e-3)
     assert m.time_to_zero_velocity_s == pytest.approx(simulated.body_stop_s, abs=1e-4)
     assert m.rebound_mps == pytest.approx(simulated.masses.loc["body", "rebound_mps"], abs=1e-3)
     # our trapezoid integral of the body deceleration against the kernel's own velocity and position
-    assert np.max(np.abs(m.history["velocity_mps"].to_numpy() - h["v_body_mps"].to_numpy())) < 1e-3
+    assert np.max(np.abs(m.to_pandas()["velocity_mps"].to_numpy() - h["v_body_mps"].to_numpy())) < 1e-3
     assert m.dynamic_crush_m == pytest.approx(h["x_body_m"].max(), abs=1e-4)
     direct = pulse_metrics(h["t_s"], -h["a_body_mps2"] / G, simulated.design.v0_mps)
     assert direct.to_dict() == pytest.approx(m.to_dict(), rel=1e-12)
@@ -326,7 +326,7 @@ def test_cfc_filter_of_several_records_filters_each_alone():
 def test_from_result_filters_like_a_test_channel_when_asked(simulated):
     from lms.crashtests import fit
 
-    h = simulated.history
+    h = simulated.to_pandas()
     filtered = from_result(simulated, cfc=60)
     expected = pulse_metrics(h["t_s"], pulse.filtered_decel(h["t_s"], h["a_body_mps2"], 60), simulated.design.v0_mps)
     assert filtered.peak_g == pytest.approx(expected.peak_g, rel=1e-12)

@@ -79,7 +79,7 @@ def test_kernel_matches_solve_ivp(dataset, mode, unloading, bottoming, two_way):
     design = dataset.design(mode)
     options = lms.Options(unloading=unloading, bottoming=bottoming, two_way=two_way)
     ref = simulate_reference(design, options)
-    kern = lms.simulate(design, options).history  # sampled every 10 steps, like ref
+    kern = lms.simulate(design, options).to_pandas()  # sampled every 10 steps, like ref
     assert np.allclose(kern["t_s"], ref["t_s"], atol=1e-12)
     for mass in ("body", "engine", "suspension"):
         assert np.abs(kern[f"x_{mass}_m"] - ref[f"x_{mass}_m"]).max() < 1e-3  # [m]

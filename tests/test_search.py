@@ -21,7 +21,7 @@ def found(dataset):
 def test_best_is_never_worse_than_the_paper_and_is_recomputed_honestly(found, dataset):
     assert found.objective <= found.start_objective
     again = lms.simulate(found.design, found.result.options)
-    frame = lms.simulate_batch([found.design], found.result.options)
+    frame = lms.simulate_batch([found.design], found.result.options).to_pandas()
     lam_sum = sum(m.energy_index for m in found.design.members)
     assert found.objective == pytest.approx(objective(frame, [lam_sum], LIMITS, found.design.member_ids)[0], rel=1e-12)
     assert found.result.peak_body_decel_g == again.peak_body_decel_g

@@ -149,7 +149,7 @@ def _explicit_design(space, row):
 
 def test_space_file_is_read(all_kinds):
     assert all_kinds.names[0] == "lambda:front_frame" and len(all_kinds.names) == 10
-    assert all_kinds.options.t_end_s == 0.03 and all_kinds.step == "flag"
+    assert all_kinds.options.t_end_s == 0.03 and all_kinds.options.step == "flag"
     assert all_kinds.parameters[7].levels == (5.0, 10.0, 20.0)
     assert all_kinds.parameters[1].distribution == "log-uniform"
     assert all_kinds.base_values()[0] == 0.45  # the paper's front frame λ
@@ -251,7 +251,7 @@ def test_sampled_rows_equal_simulate_batch_of_explicit_designs_bit_for_bit(all_k
             refused += 1
             assert frame.loc[i, "failed"] and str(error) in frame.loc[i, "failure"].split("; ")
             assert np.isnan(frame.loc[i, "peak_body_decel_g"])
-    batch = lms.simulate_batch(designs, all_kinds.options)
+    batch = lms.simulate_batch(designs, all_kinds.options).to_pandas()
     ours = frame.iloc[rows].reset_index(drop=True)[batch.columns]
     pd.testing.assert_frame_equal(ours, batch, check_exact=True)
     step_failed = int(batch["failed"].sum())
@@ -290,7 +290,7 @@ def test_finest_step_runs_every_sample_at_the_finest_step_any_needs(all_kinds):
     assert not frame["failure"].str.contains("too coarse").any()
     ran = frame[~frame["failed"]]
     assert len(ran) == len(steps)
-    explicit = lms.simulate_batch([_explicit_design(space, values[i]) for i in ran.index[:8]], options)
+    explicit = lms.simulate_batch([_explicit_design(space, values[i]) for i in ran.index[:8]], options).to_pandas()
     pd.testing.assert_frame_equal(ran.head(8).reset_index(drop=True)[explicit.columns], explicit, check_exact=True)
 
 
@@ -354,7 +354,7 @@ def test_lms_sweep_killed_anywhere_and_rerun_gives_the_same_parquet(small, tmp_p
     assert 1 <= written < 32, written  # killed mid-sweep
     assert subprocess.run(args + ["--quiet"], env=ENV, capture_output=True).returncode == 0
     unbroken = sweep.run_sweep(small, tmp_path / "unbroken.parquet", 1024, seed=3, chunk=32, progress=False)
-    pd.testing.assert_frame_equal(sweep.read_sweep(out), unbroken.frame(), check_exact=True)
+    pd.testing.assert_frame_equal(sweep.read_sweep(out), unbroken.to_pandas(), check_exact=True)
 
 
 def test_resume_refuses_another_sweep_and_a_foreign_folder(small, tmp_path):
@@ -399,7 +399,7 @@ def test_a_two_worker_local_cluster_gives_the_local_result_bit_for_bit(all_kinds
                                  progress=False)
         assert sweep.evaluation.threads_per_task(client) == max(1, (os.cpu_count() or 1) // 2)
     assert remote.chunks_run == local.chunks_run >= 4
-    a, b = local.frame(), remote.frame()
+    a, b = local.to_pandas(), remote.to_pandas()
     assert (~a["failed"]).sum() > 500
     pd.testing.assert_frame_equal(a, b, check_exact=True)
 

@@ -28,7 +28,7 @@ def recording(results, tmp_path_factory):
 def test_series_equal_history(results, recording):
     series = timeline.read_series(recording)
     for mode, result in results.items():
-        h = result.history
+        h = result.to_pandas()
         t = h["t_s"].to_numpy()
         for mass in result.design.masses:
             for leaf, column, _, scale in timeline.MASS_SERIES:
@@ -56,7 +56,7 @@ def test_schematic_moves_with_the_masses(results, recording):
             batch = chunk.to_record_batch()
             centers.setdefault("rows", []).extend(batch.column("Boxes2D:centers").to_pylist())
     rows = centers["rows"]
-    h = results["normal"].history
+    h = results["normal"].to_pandas()
     assert len(rows) == len(h)
     body_x = np.array([row[0][0] for row in rows])
     x0 = timeline.layout(results["normal"].design)["body"][0]
@@ -180,7 +180,7 @@ def test_a_crash_tests_pulses_share_the_fitted_runs_timeline(results, tmp_path):
     path = timeline.save_recording({"fitted": results["normal"]}, tmp_path / "fit.rrd",
                                    tests={"nhtsa-10146": pulses})
     series = timeline.read_series(path)
-    end = results["normal"].history["t_s"].iloc[-1]
+    end = results["normal"].to_pandas()["t_s"].iloc[-1]
     inside = (pulses.index >= 0) & (pulses.index <= end + 1e-9)
     for mass in ("body", "engine"):
         times, values = series[f"/test/nhtsa-10146/{mass}_decel"]

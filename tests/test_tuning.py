@@ -20,7 +20,7 @@ WORKED = {
 
 @pytest.mark.parametrize("mode", ["normal", "reversed"])
 def test_tuning_matches_worked_values(dataset, mode):
-    frame = lms.tune(dataset.design(mode)).to_frame()
+    frame = lms.tune(dataset.design(mode)).to_pandas()
     for member, (fs, k) in WORKED[mode].items():
         # the worked values are rounded to 4-5 significant digits
         assert frame.loc[member, "steady_force_N"] == pytest.approx(fs, rel=1e-3, abs=0.6)

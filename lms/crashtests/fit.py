@@ -116,7 +116,7 @@ class Comparison:
     ----------
     design : lms.Design
     options : lms.Options
-        As simulated (at the step its laws allow, `lms.model.simulate.at_its_step`).
+        As simulated (the step resolved by `lms.model.simulate.resolve_step`).
     result : lms.CrashResult
     pulses : pandas.DataFrame
         On the simulation's times ``t_s`` [s]: ``measured_<mass>_g`` and ``simulated_<mass>_g``
@@ -170,7 +170,7 @@ class Comparison:
     def metric_table(self, mass="body"):
         """The metrics of one mass's pulse: one row per metric, columns ``measured`` and ``simulated``."""
         pair = self.metrics[mass]
-        return pd.concat([pair["measured"].to_frame("measured"), pair["simulated"].to_frame("simulated")]).T
+        return pd.concat([pair["measured"].summary("measured"), pair["simulated"].summary("simulated")]).T
 
     def targets(self):
         """Issue 20's targets (`TARGETS`) against this design: one dict per target the test measures."""
@@ -193,7 +193,7 @@ class Comparison:
                 out.append({"target": label, "measured": m, "simulated": v, "off_by": off, "met": bool(off <= tolerance)})
         return out
 
-    def summary(self):
+    def to_dict(self):
         """JSON-ready: ratings, metrics, terms, errors, objective, constraints, bounds, targets."""
         terms = {} if self.terms is None else {
             k: {c: (None if v is None or v != v else float(v)) for c, v in row.items()}
@@ -250,6 +250,8 @@ class FitResult:
         popsize, maxiter, seed, members, lengths, bounds, channels, cfc, mass fractions.
     elapsed_s : float
         Wall time of the fit. [s]
+
+    The fitted parameters are `to_pandas`, the fit in one row `summary`, the JSON record `to_dict`.
     """
 
     test_number: str
@@ -297,7 +299,22 @@ class FitResult:
         table.loc[table["speed_kmh"] == self.test_info["impact_speed_kmh"], "kind"] = "fit"
         return table
 
+    def to_pandas(self):
+        """The fitted parameters, one row each: ``parameter`` (``lambda``, ``gamma``,
+        ``crush_length_m``, ...), ``member`` ("" for γ), ``start``, ``fitted``, ``low`` and ``high``
+        (the search's bounds). The same frame every call: copy it before changing it."""
+        return self.parameters
+
     def summary(self):
+        """The fit as one row indexed by the test number: ``objective`` (J), ``iso18571_<mass>``
+        (the overall rating of each rated mass), ``start_objective``, ``feasible``,
+        ``evaluations``, ``not_run`` and ``elapsed_s`` [s]."""
+        row = {"objective": self.objective, **{f"iso18571_{m}": r.overall for m, r in self.ratings.items()},
+               "start_objective": self.start.objective, "feasible": self.comparison.feasible,
+               "evaluations": self.evaluations, "not_run": self.not_run, "elapsed_s": self.elapsed_s}
+        return pd.DataFrame([row], index=pd.Index([self.test_number], name="test"))
+
+    def to_dict(self):
         """The fit as one JSON-ready dict (``lms fit --json``); the same for the same seed (no wall time in it)."""
         design = self.design
         tuning = self.result.tuning
@@ -320,7 +337,7 @@ class FitResult:
                        "mass_fractions": self.settings["mass_fractions"]},
             "options": self.comparison.options.to_dict(),
             "parameters": {"gamma": design.gamma, "members": members},
-            **self.comparison.summary(),
+            **self.comparison.to_dict(),
             "start": {"objective": self.start.objective, "iso18571": {m: r.to_dict() for m, r in self.start.ratings.items()}},
             "search": {"evaluations": self.evaluations, "not_run": self.not_run,
                        "generations": len(self.generations), "search_objective": self.search_objective,
@@ -336,7 +353,7 @@ class FitResult:
                        "gamma_bounds": list(self.settings["gamma_bounds"]),
                        "length_bounds_m": {m: list(b) for m, b in self.settings["length_bounds"].items()}},
             "warnings": self.result.warnings,
-            "result": self.result.summary(),
+            "result": self.result.to_dict(),
         }
 
 
@@ -356,7 +373,7 @@ def energy_returned(result):
     pandas.Series
         Indexed by member id. [-]
     """
-    h = result.history
+    h = result.to_pandas()
     out = {}
     for m in result.design.member_ids:
         work = h[f"work_{m}_J"].to_numpy()
@@ -624,7 +641,7 @@ def permanent_set(result):
     """
     from .bounds import chains
 
-    design, history = result.design, result.history
+    design, history = result.design, result.to_pandas()
     sets = {}
     for m in design.members:
         if m.two_way:
@@ -694,9 +711,8 @@ def range_violations(design, fields, gamma, options, speeds_kmh, plastic=None, m
 
     def run(speed, rows):
         v0 = speed / KMH_PER_MPS
-        summary, _, _ = simulate_batch_fields(dataclasses.replace(design, v0_mps=v0), {k: v[rows] for k, v in fields.items()},
-                                              gamma[rows] * (design.v0_mps / v0) ** 2, (), options)
-        return summary
+        return simulate_batch_fields(dataclasses.replace(design, v0_mps=v0), {k: v[rows] for k, v in fields.items()},
+                                     gamma[rows] * (design.v0_mps / v0) ** 2, (), options).to_pandas()
 
     everyone = np.arange(gamma.size)
     at_low = run(low, everyone)
@@ -730,7 +746,8 @@ def compare(design, measured, options=None, *, weights=None, window_s=None, cfc=
     measured : pandas.DataFrame or lms.crashtests.read.CrashTest or str or Path
         `measured_pulses` (or a test, whose default channels are used).
     options : lms.Options, optional
-        Refined to the step the design's laws allow (`lms.model.simulate.at_its_step`).
+        Their step rule followed (`lms.Options.step`, `lms.model.simulate.resolve_step`): by default
+        refined to the step the design's laws allow.
     weights : dict, optional
         ``{term: weight}`` of the objective (default: the `objective`'s, `OBJECTIVES`, for the
         terms the test measures).
@@ -754,13 +771,13 @@ def compare(design, measured, options=None, *, weights=None, window_s=None, cfc=
     Comparison
     """
     from .rating import iso18571
-    from lms.model.simulate import at_its_step, simulate
+    from lms.model.simulate import resolve_step, simulate
 
     if not isinstance(measured, pd.DataFrame):
         test = load_test(measured) if test is None else test
         measured = measured_pulses(test, cfc=cfc)
     masses = list(measured.columns)
-    options = at_its_step(design, Options() if options is None else options)
+    options = resolve_step(design, Options() if options is None else options)
     window = _window(window_s, options, measured)
     targets = measured_targets(test, measured, design.v0_mps, window) if objective == "whole" else {}
     weights = _weights(weights, masses + list(targets), objective)
@@ -960,7 +977,7 @@ def fit_test(test, design=None, *, topology=None, bounds="physical", objective="
     from scipy.optimize import differential_evolution
 
     from . import bounds as _bounds_module
-    from lms.model.simulate import at_its_step, simulate_batch_fields
+    from lms.model.simulate import simulate_batch_fields
     from lms.model.tables import MEMBER_FIELDS
 
     started = time.perf_counter()
@@ -969,6 +986,8 @@ def fit_test(test, design=None, *, topology=None, bounds="physical", objective="
     topology = DEFAULT_TOPOLOGY if design is None and topology is None else topology
     test = load_test(test)
     options = FIT_OPTIONS if options is None else options
+    # the search runs its candidates at the options' step and counts one too strong for it as not run
+    search_options = dataclasses.replace(options, step="flag")
     if objective not in OBJECTIVES:
         raise ValueError(f"objective = {objective!r}: expected one of {', '.join(OBJECTIVES)}")
     if channels is None:
@@ -1069,7 +1088,8 @@ def fit_test(test, design=None, *, topology=None, bounds="physical", objective="
     def cost(x):
         fields, gamma = fields_for(x)
         counter["evaluations"] += len(gamma)
-        summary, t, acc = simulate_batch_fields(start, fields, gamma, masses_measured, options)
+        batch = simulate_batch_fields(start, fields, gamma, masses_measured, search_options)
+        summary, t, acc = batch.to_pandas(), batch.t_s, batch.accelerations
         if "inside" not in reference:
             reference["inside"] = (t >= window[0] - 1e-12) & (t <= window[1] + 1e-12)
             reference["measured"] = {m: np.interp(t, t_measured, measured[m].to_numpy()) for m in masses_measured}
@@ -1111,7 +1131,7 @@ def fit_test(test, design=None, *, topology=None, bounds="physical", objective="
             if keep.any():
                 rows = np.flatnonzero(keep)
                 over[rows], failed_over, _ = range_violations(
-                    start, {k: v[rows] for k, v in fields.items()}, gamma[rows], options, speed_range_kmh,
+                    start, {k: v[rows] for k, v in fields.items()}, gamma[rows], search_options, speed_range_kmh,
                     list(resolved.p), max_crush_ratio, beyond_length_max, high_for)
                 failed = failed.copy()
                 failed[rows] |= failed_over
@@ -1146,7 +1166,7 @@ def fit_test(test, design=None, *, topology=None, bounds="physical", objective="
                   beyond_length_max=beyond_length_max, objective=objective, test=test, bounds=resolved,
                   speed_range_kmh=speed_range_kmh)
     fitted = compare(best, measured, options, **common)
-    initial = compare(start, measured, at_its_step(start, options), **common)
+    initial = compare(start, measured, options, **common)
     rows = [("lambda", m, start.member(m).energy_index, best.member(m).energy_index, 0.0, 1.0) for m in members]
     rows.append(("gamma", "", start.gamma, best.gamma, *gamma_bounds))
     rows += [("crush_length_m", m, start.member(m).crush_length_m, best.member(m).crush_length_m, *per_length[m])
@@ -1211,7 +1231,7 @@ def write_fit(folder, fit, figures=None):
     from lms.files import write_atomic
 
     folder = Path(folder)
-    text = jsonout.dumps(fit.summary(), indent=2) + "\n"  # refuses non-finite numbers before anything is written
+    text = jsonout.dumps(fit.to_dict(), indent=2) + "\n"  # refuses non-finite numbers before anything is written
     write_design(folder, fit.design)
     written = [folder / name for name in COLUMNS]
     written.append(write_atomic(folder / "fit.json", lambda tmp: Path(tmp).write_text(text, encoding="utf-8")))

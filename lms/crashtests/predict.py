@@ -72,7 +72,7 @@ def predict(design, speeds_kmh=PREDICTION_SPEEDS_KMH, options=None, *, cfc=CFC, 
         (how many).
     """
     from .read import KMH_PER_MPS
-    from lms.model.simulate import at_its_step, simulate
+    from lms.model.simulate import simulate
 
     options = Options() if options is None else options
     if t_end_s is not None:
@@ -81,7 +81,7 @@ def predict(design, speeds_kmh=PREDICTION_SPEEDS_KMH, options=None, *, cfc=CFC, 
     rows = []
     for speed in speeds_kmh:
         car = at_speed(design, float(speed) / KMH_PER_MPS)
-        result = simulate(car, at_its_step(car, options))
+        result = simulate(car, options)  # at the step its laws allow (`lms.Options.step`)
         pulse = simulated_pulses(result, [body], cfc)[body]
         m = pulse_metrics(pulse.index.to_numpy(), pulse.to_numpy(), car.v0_mps)
         rows.append({"speed_kmh": float(speed), "kind": "prediction", "v0_mps": car.v0_mps, "peak_g": m.peak_g,
@@ -123,7 +123,7 @@ def car_rebound(result):
     left_barrier : bool
         True if the barrier carries no force at that time (so no later contact changes it).
     """
-    history = result.history
+    history = result.to_pandas()
     moving = [m for m in result.design.masses if not m.at_barrier]
     total = sum(m.mass_kg for m in moving)
     momentum = sum(m.mass_kg * float(history[f"v_{m.id}_mps"].iloc[-1]) for m in moving)

@@ -269,9 +269,8 @@ class PulseMetrics:
         End of the free flight and of the restraint phase. [s]
     esw_g : float or None
         Equivalent square wave of the crush, V0^2 / (2 g C). [g]
-    history : pandas.DataFrame
-        ``t_s`` [s], ``decel_g`` [g], ``velocity_mps`` [m/s],
-        ``displacement_m`` [m] from t0 on.
+
+    The pulse itself is `to_pandas`, the metrics as one row `summary`, JSON-ready `to_dict`.
     """
 
     v0_mps: float
@@ -289,17 +288,22 @@ class PulseMetrics:
     esw_g: float | None
     separation_crush_m: float
     separation_time_s: float | None
-    history: pd.DataFrame = field(repr=False)
+    _history: pd.DataFrame = field(repr=False)
+
+    def to_pandas(self):
+        """The pulse from t0 on: ``t_s`` [s], ``decel_g`` [g], ``velocity_mps`` [m/s],
+        ``displacement_m`` [m] (the same frame every call: copy it before changing it)."""
+        return self._history
+
+    def summary(self, name=None):
+        """The scalar metrics as one row indexed by `name` (concatenate several to compare pulses)."""
+        return pd.DataFrame([self.to_dict()], index=[name])
 
     def to_dict(self):
         """The scalar metrics, JSON-ready."""
         out = asdict(self)
-        del out["history"]
+        del out["_history"]
         return {k: (None if v is None else float(v)) for k, v in out.items()}
-
-    def to_frame(self, name=None):
-        """The scalar metrics as one labelled row (concatenate several to compare pulses)."""
-        return pd.DataFrame([self.to_dict()], index=[name])
 
 
 def pulse_metrics(t_s, decel, v0_mps, *, units="g", t0_s=0.0, free_flight_m=0.065, restraint_m=0.235,
@@ -361,7 +365,7 @@ def pulse_metrics(t_s, decel, v0_mps, *, units="g", t0_s=0.0, free_flight_m=0.06
         olc_t2_s=t2, esw_g=v0_mps ** 2 / (2.0 * STANDARD_GRAVITY * crush) if crush > 0 else None,
         separation_crush_m=float(x[separation]),
         separation_time_s=float(t[separation]) if separation < t.size - 1 else None,
-        history=history,
+        _history=history,
     )
 
 
@@ -425,7 +429,7 @@ def from_result(result, *, cfc=None, free_flight_m=0.065, restraint_m=0.235, olc
     -------
     PulseMetrics
     """
-    history = result.history
+    history = result.to_pandas()
     t = history["t_s"].to_numpy()
     a = history["a_body_mps2"].to_numpy()
     if cfc is None:
@@ -537,7 +541,7 @@ def simulated_pulses(result, masses, cfc=CFC):
     pandas.DataFrame
         One column per mass [g], on ``t_s`` [s].
     """
-    h = result.history
+    h = result.to_pandas()
     t = h["t_s"].to_numpy()
     frame = pd.DataFrame({m: filtered_decel(t, h[f"a_{m}_mps2"].to_numpy(), cfc) for m in masses},
                          index=pd.Index(t, name="t_s"))

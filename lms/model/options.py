@@ -7,11 +7,15 @@ compressed member does; each reading is a named option (see the README,
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 UNLOADING = ("elastic", "rigid", "paper-sign")
 BOTTOMING = ("elastic", "stiff", "hold", "idle", "stack")
 TWO_WAY = ("prandtl", "clipped")
+# How a run takes its step (`Options.step`): "finest" runs at the largest step the explicit laws allow,
+# at most dt_s; "flag" runs at dt_s and flags a design whose laws need a finer one (`lms.simulate`
+# raises ValueError, a batch marks its row failed). The one step policy of the API, the CLI and the sweep.
+STEP_RULES = ("finest", "flag")
 # A run of more steps would need hours (a batch or a sweep of them, days): refused before any work.
 MAX_STEPS = 100_000_000
 
@@ -58,12 +62,21 @@ class Options:
         Deformation rate at which the ``paper-sign`` law reaches its full
         force. [m/s]
     dt_s : float
-        Integration step. [s]
+        Integration step, or under ``step="finest"`` the largest one. [s]
     t_end_s : float
         Duration of the simulated crash. [s]
     record_every : int
         Keep every n-th step in the history (the summary always looks at
         every step). 1 keeps them all.
+    step : {"finest", "flag"}
+        What a design gets whose explicit laws (``paper-sign`` on strong members, a solid
+        ``stack``, the stiffest member) need a finer step than `dt_s`
+        (`lms.model.simulate.step_limits`). ``finest``: the largest step they allow, with
+        `record_every` scaled so that the history is sampled as finely in time
+        (`lms.model.simulate.resolve_step`; a batch runs every design at the finest step any of
+        them needs). ``flag``: none; `lms.simulate` raises ValueError and a batch marks the design
+        failed. At the same effective step both give the same numbers, bit for bit. ``lms run``
+        uses ``finest`` without ``--dt`` and ``flag`` with it.
     """
 
     unloading: str = "rigid"
@@ -75,6 +88,7 @@ class Options:
     dt_s: float = 1e-5
     t_end_s: float = 0.15
     record_every: int = 10
+    step: str = "finest"
 
     def __post_init__(self):
         if self.unloading not in UNLOADING:
@@ -83,6 +97,8 @@ class Options:
             raise ValueError(f"bottoming = {self.bottoming!r}, expected one of {', '.join(BOTTOMING)}")
         if self.two_way not in TWO_WAY:
             raise ValueError(f"two_way = {self.two_way!r}, expected one of {', '.join(TWO_WAY)}")
+        if self.step not in STEP_RULES:
+            raise ValueError(f"step = {self.step!r}, expected one of {', '.join(STEP_RULES)}")
         _check(self, "stiff_factor", lambda v: v >= 1, "a finite number >= 1")
         _check(self, "stack_stiffness_npm", lambda v: v > 0, "a finite number > 0 [N/m]")
         _check(self, "sign_velocity_mps", lambda v: v > 0, "a finite number > 0 [m/s]")
@@ -97,6 +113,14 @@ class Options:
     def n_steps(self):
         """Number of integration steps to reach `t_end_s`."""
         return int(round(self.t_end_s / self.dt_s))
+
+    def limited_to(self, limit_s):
+        """These options at a step no coarser than `limit_s` [s]: `dt_s`, or `limit_s` if it is finer,
+        with `record_every` scaled so that the history is sampled as finely in time."""
+        if not limit_s < self.dt_s:
+            return self
+        every = max(1, int(round(self.record_every * self.dt_s / limit_s)))
+        return replace(self, dt_s=float(limit_s), record_every=every)
 
     def to_dict(self):
         """The options as a JSON-ready dict, one entry per field (units as on the fields)."""

@@ -1,8 +1,11 @@
-"""`CrashResult`: one simulated crash, its history and its summary.
+"""What a simulation returns: `CrashResult` (one crash) and `BatchResult` (many designs at once).
 
-The summary (peak, stop, energies, warnings, the CLI's table and JSON) is read straight from the
-kernel's arrays; the labelled pandas frames (`history`, `members`, `masses`) are built the first
-time they are asked for, so that a run whose history nobody reads does not pay for them.
+One vocabulary for every result of the package: ``.to_pandas()`` gives its table (a crash's time
+history, a batch's row per design), ``.summary()`` its one-row summary as a DataFrame,
+``.to_dict()`` the JSON-ready record (the CLI's ``--json``) and ``.plot(kind, ax=None)`` its
+figures. The headline numbers are read straight from the kernel's arrays; the labelled frames are
+built the first time they are asked for, so that a run whose history nobody reads does not pay
+for them.
 """
 from __future__ import annotations
 
@@ -46,6 +49,7 @@ class Run:
     wb: np.ndarray
     z: np.ndarray
     barrier: np.ndarray
+    scalars: np.ndarray  # (layout.N_SCALARS,)
     members: np.ndarray  # (n_members, layout.N_MEMBER_SUMMARY)
     v_min: np.ndarray  # per moving mass
     v_end: np.ndarray
@@ -72,16 +76,6 @@ class CrashResult:
         Kinetic energy at the end over E0.
     e0_j, contact_loss_j : float
         Initial kinetic energy and the contact loss. [J]
-    history : pandas.DataFrame
-        One row per recorded step. Columns: ``t_s`` [s]; per mass
-        ``x_<mass>_m`` [m], ``v_<mass>_mps`` [m/s], ``a_<mass>_mps2``
-        [m/s^2]; per member ``deformation_<member>_m`` [m],
-        ``force_<member>_N`` [N], ``work_<member>_J`` [J] (all the member's
-        work), ``work_beyond_length_<member>_J`` [J] (the part of it done
-        while |d| > L), ``zone_<member>`` (see `ZONE_NAMES`);
-        ``kinetic_energy_J``, ``contact_loss_J``,
-        ``total_energy_J`` (kinetic + work + contact) [J],
-        ``closure_error`` ((E0 - total) / E0) and ``barrier_force_N`` [N].
     members : pandas.DataFrame
         Per member, indexed by id: ``name``, ``lambda``, ``energy_fraction``
         (work at the end over E0), ``difference`` (energy_fraction - lambda),
@@ -93,6 +87,9 @@ class CrashResult:
     masses : pandas.DataFrame
         Per mass: ``mass_kg``, ``rebound_mps`` (largest speed away from the
         barrier, 0 if none), ``v_end_mps``.
+
+    The time history is `to_pandas`, the one-row summary `summary`, the JSON record `to_dict`,
+    the figures `plot`.
     """
 
     design: object
@@ -172,6 +169,15 @@ class CrashResult:
         return out
 
     def summary(self):
+        """The headline numbers as one row: the columns of `lms.simulate_batch`'s frame, equal to the
+        row of this design in a batch at the same step, bit for bit (a DataFrame; ``failed`` is False).
+        """
+        out = {"scalars": self.run.scalars[None], "members": self.run.members[None],
+               "v_min": self.run.v_min[None], "v_end": self.run.v_end[None]}
+        lengths = np.array([[m.crush_length_m for m in self.design.members]], dtype=float)
+        return summary_frame(self.design, out, lengths, np.array([self.e0_j]))
+
+    def to_dict(self):
         """The headline numbers as a JSON-ready dict (the CLI's ``--json``)."""
         members = {}
         M = self.run.members
@@ -204,9 +210,9 @@ class CrashResult:
             "warnings": self.warnings,
         }
 
-    def summary_table(self):
+    def to_text(self):
         """Readable text summary (the CLI's default output); no value prints as ``-0``."""
-        s = self.summary()
+        s = self.to_dict()
         n = _fixed
         lines = [
             f"lms crash: mode {s['mode']}, unloading {self.options.unloading}, bottoming {self.options.bottoming}, "
@@ -242,18 +248,45 @@ class CrashResult:
         return "\n".join(lines)
 
     # -- labelled frames, built on first access ----------------------------------------------------
-    @cached_property
-    def history(self):
-        """The time history as a DataFrame, one row per recorded step (built on first access).
+    def to_pandas(self):
+        """The time history as a DataFrame, one row per recorded step (built on first call).
 
-        Columns carry their units: ``t_s``; ``x_<mass>_m``, ``v_<mass>_mps``, ``a_<mass>_mps2``;
-        ``deformation_<member>_m``, ``force_<member>_N``, ``work_<member>_J``,
-        ``work_beyond_length_<member>_J``, ``zone_<member>``; ``kinetic_energy_J``,
-        ``contact_loss_J``, ``total_energy_J``, ``closure_error``, ``barrier_force_N``.
+        Columns carry their units: ``t_s`` [s]; per mass ``x_<mass>_m`` [m], ``v_<mass>_mps``
+        [m/s], ``a_<mass>_mps2`` [m/s^2]; per member ``deformation_<member>_m`` [m],
+        ``force_<member>_N`` [N], ``work_<member>_J`` [J] (all the member's work),
+        ``work_beyond_length_<member>_J`` [J] (the part of it done while |d| > L),
+        ``zone_<member>`` (see `ZONE_NAMES`); ``kinetic_energy_J``, ``contact_loss_J``,
+        ``total_energy_J`` (kinetic + work + contact) [J], ``closure_error`` ((E0 - total) / E0)
+        and ``barrier_force_N`` [N].
+
+        Every call returns the same frame (it is built once): copy it before changing it.
         """
+        return self._history
+
+    @cached_property
+    def _history(self):
         r = self.run
         return history_frame(self.design, r.t, r.x, r.v, r.a, r.d, r.f, r.w, r.wb, r.z, r.barrier, self.e0_j,
                              self.contact_loss_j)
+
+    def plot(self, kind, ax=None):
+        """One of the paper's figures of this crash (`PLOT_KINDS`), drawn by `lms.views.plots`.
+
+        Parameters
+        ----------
+        kind : str
+            A key of `PLOT_KINDS`: ``"displacements"`` (Figure 3), ``"velocities"`` (4),
+            ``"body_acceleration"``, ``"strong_crush"`` (5), ``"weak_crush"`` (6), ``"energy"``
+            (7), ``"energy_split"`` (Table 1 as bars) or ``"force_paths"`` (2b); the functions of
+            the same names in `lms.views.plots`.
+        ax : matplotlib.axes.Axes or sequence of them, optional
+            Where to draw (``"force_paths"``: one Axes per member); a new figure if omitted.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        return plot_result(self, kind, ax)
 
     @cached_property
     def members(self):
@@ -293,6 +326,121 @@ class CrashResult:
              "rebound_mps": [rebound[m.id] for m in self.design.masses], "v_end_mps": v_final},
             index=pd.Index(self.design.mass_ids, name="mass_id"),
         )
+
+
+@dataclass(frozen=True, eq=False)
+class BatchResult:
+    """Many designs of one topology simulated side by side (`lms.simulate_batch`,
+    `lms.model.simulate.simulate_batch_accelerations`, `lms.model.simulate.simulate_batch_fields`).
+
+    Attributes
+    ----------
+    options : lms.Options
+        As integrated: under ``step="finest"``, at the finest step any design needed.
+    t_s : numpy.ndarray
+        The recorded times, every ``record_every``-th step from 0. [s]
+    accelerations : dict
+        ``{mass id: (n_designs, n_times) array}`` of the kept masses (empty if none was kept), x
+        positive toward the barrier (a deceleration is negative); NaN rows for a design that failed
+        or diverged. [m/s^2]
+
+    The row per design is `to_pandas`; one kept mass's history, labelled, `acceleration`.
+    """
+
+    options: object
+    t_s: np.ndarray = field(repr=False)
+    accelerations: dict = field(repr=False)
+    _frame: object = field(repr=False)
+
+    def __len__(self):
+        return len(self._frame)
+
+    def to_pandas(self):
+        """One row per design, in the order given (the columns are listed on `lms.simulate_batch`).
+
+        Every call returns the same frame: copy it before changing it.
+        """
+        return self._frame
+
+    def acceleration(self, mass):
+        """The recorded acceleration of a kept mass: index ``t_s`` [s], one column per design
+        (``design``, 0 to n - 1), values [m/s^2], x positive toward the barrier."""
+        import pandas as pd
+
+        if mass not in self.accelerations:
+            kept = ", ".join(self.accelerations) or "none"
+            raise KeyError(f"mass {mass!r} was not kept by this batch; kept: {kept}")
+        values = self.accelerations[mass]
+        return pd.DataFrame(values.T, index=pd.Index(self.t_s, name="t_s"),
+                            columns=pd.RangeIndex(values.shape[0], name="design"))
+
+
+# The figures of `CrashResult.plot`, ``{kind: draw(result, ax) -> matplotlib.figure.Figure}``: the
+# model imports no view (the layers contract in pyproject.toml), so `lms.views.plots` registers its
+# figures here when it is imported, and the package `lms`, which stands above the layers, sets
+# `load_plots` to import it on the first plot.
+PLOT_KINDS = {}
+load_plots = None
+
+
+def plot_result(result, kind, ax=None):
+    """`CrashResult.plot`: `kind` looked up in `PLOT_KINDS`, the views loaded first if need be."""
+    if not PLOT_KINDS and load_plots is not None:
+        load_plots()
+    if kind not in PLOT_KINDS:
+        raise KeyError(f"plot kind {kind!r}; known: {', '.join(PLOT_KINDS) or 'none (lms.views.plots not loaded)'}")
+    return PLOT_KINDS[kind](result, ax)
+
+
+def summary_frame(design, out, lengths, e0, failure=None):
+    """The batch summary table from `run_arrays` output (the columns of `simulate_batch`).
+
+    Parameters
+    ----------
+    design : lms.Design
+        Any design of the batch (gives the member and mass ids and the front-structure members).
+    out : dict
+        `run_arrays` output, a leading design axis on every array.
+    lengths : ndarray
+        (n_designs, n_members) crushable lengths. [m]
+    e0 : ndarray
+        (n_designs,) initial kinetic energies. [J]
+    failure : sequence of str, optional
+        Per design, why it was not run ("" if it was); default: every design ran.
+    """
+    import pandas as pd
+
+    n = len(e0)
+    failure = [""] * n if failure is None else list(failure)
+    front_cols = [j for j, m in enumerate(design.members) if m.front_structure]
+    M = out["members"]
+    work = M[:, :, layout.WORK_END]
+    beyond = M[:, :, layout.WORK_BEYOND_END]
+    ratio = M[:, :, layout.MAX_REACH] / lengths
+    frame = {
+        "failed": np.array([bool(f) for f in failure]),
+        "failure": failure,
+        "peak_body_decel_g": out["scalars"][:, layout.PEAK_G],
+        "peak_time_ms": out["scalars"][:, layout.PEAK_T] * 1000.0,
+        "body_stop_ms": out["scalars"][:, layout.STOP_T] * 1000.0,
+        "kinetic_energy_fraction_end": out["scalars"][:, layout.KE_END] / e0,
+        "energy_closure_error": out["scalars"][:, layout.CLOSURE_MAX],
+        "front_share": work[:, front_cols].sum(axis=1) / e0,
+        "beyond_length_energy_fraction": beyond.sum(axis=1) / e0,
+        "max_crush_ratio": ratio.max(axis=1),
+    }
+    for j, member in enumerate(design.members):
+        frame[f"energy_fraction_{member.id}"] = work[:, j] / e0
+        frame[f"beyond_length_energy_fraction_{member.id}"] = beyond[:, j] / e0
+        frame[f"max_deformation_{member.id}_m"] = M[:, j, layout.MAX_D]
+        frame[f"max_crush_ratio_{member.id}"] = ratio[:, j]
+        frame[f"consumed_{member.id}_ms"] = M[:, j, layout.CONSUMED_T] * 1000.0
+        frame[f"min_work_{member.id}_J"] = M[:, j, layout.WORK_MIN]
+    free, _, _ = design.topology()
+    for k, i in enumerate(free):
+        frame[f"rebound_{design.masses[i].id}_mps"] = np.maximum(0.0, -out["v_min"][:, k])
+    return pd.DataFrame(frame)
+
 
 
 def _fixed(value, spec):

@@ -8,7 +8,7 @@ import numpy as np
 
 from . import layout
 from .options import Options
-from .result import CrashResult, Run
+from .result import BatchResult, CrashResult, Run, summary_frame
 from .tables import (Batch, MEMBER_FIELDS, design_problems, law_limits, member_table, member_tables,
                      verlet_slopes)
 from .tuning import tune
@@ -60,13 +60,23 @@ def largest_step(design, options):
     return min([options.dt_s, *step_limits(design, options).values()])
 
 
-def at_its_step(design, options):
-    """`options` at the largest step its explicit laws allow on `design`, its history as finely sampled."""
-    dt = largest_step(design, options)
-    if dt == options.dt_s:
+def resolve_step(design, options, tuning=None, table=None):
+    """The options a run of `design` is integrated with: the one step policy (`lms.Options.step`).
+
+    ``step="finest"``: `options` at the largest step the explicit laws allow (`step_limits`), at most
+    ``options.dt_s``, with ``record_every`` scaled so that the history is sampled as finely in time
+    (`lms.Options.limited_to`). ``step="flag"``: `options` themselves, once `check_step` has passed.
+    `lms.simulate` and ``lms run`` resolve their step here; a batch does the same over its designs.
+
+    Raises
+    ------
+    ValueError
+        Under ``step="flag"``, if ``options.dt_s`` is too coarse for an explicit law (`too_coarse`).
+    """
+    if options.step == "flag":
+        check_step(design, options, tuning, table)
         return options
-    every = max(1, int(round(options.record_every * options.dt_s / dt)))
-    return dataclasses.replace(options, dt_s=dt, record_every=every)
+    return options.limited_to(min(step_limits(design, options, tuning, table).values()))
 
 
 def too_coarse(options, law, limit):
@@ -87,11 +97,11 @@ def check_step(design, options, tuning=None, table=None):
 
 def _arrays(design, options):
     tuning = tune(design)
-    P = member_table(design, options, tuning)
-    check_step(design, options, tuning, P)
+    P = member_table(design, options, tuning)  # the tables do not depend on the step
+    options = resolve_step(design, options, tuning, P)
     free, rear, front = design.topology()
     mass = np.array([design.masses[i].mass_kg for i in free], dtype=float)
-    return tuning, P, mass, rear, front
+    return options, tuning, P, mass, rear, front
 
 
 def simulate(design, options=None):
@@ -101,16 +111,23 @@ def simulate(design, options=None):
     ----------
     design : lms.Design
     options : lms.Options, optional
-        Interpretation and integration options; the defaults if omitted.
+        Interpretation and integration options; the defaults if omitted. The step follows
+        ``options.step`` (`resolve_step`): by default the largest the explicit laws allow, at most
+        ``options.dt_s``; under ``step="flag"`` exactly ``options.dt_s``.
 
     Returns
     -------
     CrashResult
-        Its summary is ready; its `history`, `members` and `masses` frames are built when first
-        read.
+        Its summary is ready; its history (`CrashResult.to_pandas`), `members` and `masses`
+        frames are built when first read. Its ``options`` are those integrated (the step resolved).
+
+    Raises
+    ------
+    ValueError
+        Under ``step="flag"``, if ``options.dt_s`` is too coarse for an explicit law.
     """
     options = Options() if options is None else options
-    tuning, P, mass, rear, front = _arrays(design, options)
+    options, tuning, P, mass, rear, front = _arrays(design, options)
     n = options.n_steps
     rows = n // options.record_every + 1
     nf, nm = mass.size, P.shape[0]
@@ -139,7 +156,7 @@ def simulate(design, options=None):
         body_stop_s=None if np.isnan(stop) else float(stop),
         energy_closure_error=float(scalars[layout.CLOSURE_MAX]),
         kinetic_energy_fraction_end=float(scalars[layout.KE_END] / e0), e0_j=e0, contact_loss_j=contact,
-        run=Run(t, x, v, a, d, f, w, wb, z, barrier, M, v_min, v_end),
+        run=Run(t, x, v, a, d, f, w, wb, z, barrier, scalars, M, v_min, v_end),
     )
 
 
@@ -156,7 +173,7 @@ def diverged(scalars, options):
 def simulate_batch(designs, options=None):
     """Simulate many designs of one topology in parallel, keeping summaries only.
 
-    Each row equals the `simulate` of its design with the same options, bit for bit.
+    Each row equals the `simulate` of its design at the batch's step, bit for bit.
 
     Parameters
     ----------
@@ -164,11 +181,14 @@ def simulate_batch(designs, options=None):
         All with the same masses and members (ids, ends, two-way flags);
         parameters may differ.
     options : lms.Options, optional
+        Under ``step="finest"`` (the default) every design runs at the finest step any of them
+        needs, at most ``dt_s``; under ``step="flag"`` at ``dt_s``, and a design too strong for it
+        is not run (its row failed).
 
     Returns
     -------
-    pandas.DataFrame
-        One row per design: ``failed`` and ``failure`` (why a design was not run — a step too
+    BatchResult
+        `BatchResult.to_pandas` gives one row per design: ``failed`` and ``failure`` (why a design was not run — a step too
         coarse for its explicit laws — or was stopped — its integration diverged; its numbers are
         then NaN), ``peak_body_decel_g``, ``peak_time_ms``,
         ``body_stop_ms``, ``kinetic_energy_fraction_end``,
@@ -177,9 +197,9 @@ def simulate_batch(designs, options=None):
         over the members), and per member ``energy_fraction_<id>``,
         ``beyond_length_energy_fraction_<id>``, ``max_deformation_<id>_m``,
         ``max_crush_ratio_<id>``, ``consumed_<id>_ms``, ``min_work_<id>_J``;
-        per mass ``rebound_<id>_mps``.
+        per mass ``rebound_<id>_mps``. `BatchResult.options` are those integrated.
     """
-    return _batch(designs, options, ())[0]
+    return _batch(designs, options, ())
 
 
 def simulate_batch_accelerations(designs, masses, options=None):
@@ -198,13 +218,12 @@ def simulate_batch_accelerations(designs, masses, options=None):
 
     Returns
     -------
-    summary : pandas.DataFrame
-        The `simulate_batch` frame.
-    t_s : numpy.ndarray
-        The recorded times, every ``record_every``-th step from 0. [s]
-    accelerations : dict
-        ``{mass id: (n_designs, n_times) array}``, x positive toward the barrier (a deceleration
-        is negative); NaN rows for a design that failed or diverged. [m/s^2]
+    BatchResult
+        The `simulate_batch` frame (`BatchResult.to_pandas`), the recorded times ``t_s`` (every
+        ``record_every``-th step from 0) [s] and ``accelerations``, ``{mass id: (n_designs,
+        n_times) array}``, x positive toward the barrier (a deceleration is negative), NaN rows for
+        a design that failed or diverged [m/s^2]; `BatchResult.acceleration` gives one mass's as a
+        labelled frame.
     """
     return _batch(designs, options, tuple(masses))
 
@@ -232,7 +251,7 @@ def simulate_batch_fields(design, members, gamma, masses, options=None):
 
     Returns
     -------
-    summary, t_s, accelerations
+    BatchResult
         As `simulate_batch_accelerations`.
     """
     gamma = np.asarray(gamma, dtype=float)
@@ -276,7 +295,7 @@ def _run_batch(first, batch, n, e0, contact, options, keep, failure):
     for mass_id in keep:
         if mass_id not in moving:
             raise KeyError(f"unknown moving mass {mass_id!r}; known: {', '.join(moving)}")
-    P, failure = _tables(first, batch, options, failure)
+    P, failure, options = _tables(first, batch, options, failure)
     mass = batch.mass[:, free]
     ran = np.array([not f for f in failure])
     v0 = batch.v0
@@ -300,14 +319,16 @@ def _run_batch(first, batch, n, e0, contact, options, keep, failure):
                     out[key][i] = np.nan
     summary = summary_frame(first, out, P[:, :, layout.L], e0, failure)  # the tables carry the crush lengths
     t = np.arange(rows) * options.record_every * options.dt_s
-    return summary, t, {m: out["accelerations"][:, :, k] for k, m in enumerate(keep)}
+    return BatchResult(options, t, {m: out["accelerations"][:, :, k] for k, m in enumerate(keep)}, summary)
 
 
 def _tables(first, batch, options, failure=None):
     """The member tables of a batch of one topology, built at once, and why a design may not run.
 
-    Each table equals `member_table` of its design bit for bit; a design whose step is too coarse
-    for an explicit law (`step_limits`, computed for all at once) gets `check_step`'s message.
+    Each table equals `member_table` of its design bit for bit. Under ``options.step="finest"`` the
+    step is refined to the finest any runnable design needs (`step_limits`, computed for all at
+    once); under ``"flag"`` a design whose step is too coarse for an explicit law gets `check_step`'s
+    message.
     Rows that break a rule of the design (`failure` not empty) get a table too, but are not run.
     `batch`: a `lms.model.tables.Batch`, or explicit designs.
 
@@ -317,6 +338,8 @@ def _tables(first, batch, options, failure=None):
         (n_designs, n_members, layout.N_PARAMS)
     failure : list of str
         Per design, "" or why it is not run.
+    options : lms.Options
+        At the batch's step.
     """
     if not isinstance(batch, Batch):  # explicit designs (each valid already)
         batch = Batch.of_designs(list(batch))
@@ -325,60 +348,13 @@ def _tables(first, batch, options, failure=None):
     with np.errstate(all="ignore"):  # a row that breaks a rule may divide by zero: it is not run
         P, fs, fp = member_tables(first, batch, rows, options)
         limits = law_limits(first, batch, rows, options, P, fs, fp)
+    runnable = np.array([not f for f in failure], dtype=bool)
+    if options.step == "finest" and runnable.any():
+        options = options.limited_to(float(min(limit[runnable].min() for limit in limits.values())))
     for law, limit in limits.items():
         for i in np.flatnonzero(options.dt_s > limit):
             failure[i] = failure[i] or too_coarse(options, law, float(limit[i]))
-    return P, failure
-
-
-def summary_frame(design, out, lengths, e0, failure=None):
-    """The batch summary table from `run_arrays` output (the columns of `simulate_batch`).
-
-    Parameters
-    ----------
-    design : lms.Design
-        Any design of the batch (gives the member and mass ids and the front-structure members).
-    out : dict
-        `run_arrays` output, a leading design axis on every array.
-    lengths : ndarray
-        (n_designs, n_members) crushable lengths. [m]
-    e0 : ndarray
-        (n_designs,) initial kinetic energies. [J]
-    failure : sequence of str, optional
-        Per design, why it was not run ("" if it was); default: every design ran.
-    """
-    import pandas as pd
-
-    n = len(e0)
-    failure = [""] * n if failure is None else list(failure)
-    front_cols = [j for j, m in enumerate(design.members) if m.front_structure]
-    M = out["members"]
-    work = M[:, :, layout.WORK_END]
-    beyond = M[:, :, layout.WORK_BEYOND_END]
-    ratio = M[:, :, layout.MAX_REACH] / lengths
-    frame = {
-        "failed": np.array([bool(f) for f in failure]),
-        "failure": failure,
-        "peak_body_decel_g": out["scalars"][:, layout.PEAK_G],
-        "peak_time_ms": out["scalars"][:, layout.PEAK_T] * 1000.0,
-        "body_stop_ms": out["scalars"][:, layout.STOP_T] * 1000.0,
-        "kinetic_energy_fraction_end": out["scalars"][:, layout.KE_END] / e0,
-        "energy_closure_error": out["scalars"][:, layout.CLOSURE_MAX],
-        "front_share": work[:, front_cols].sum(axis=1) / e0,
-        "beyond_length_energy_fraction": beyond.sum(axis=1) / e0,
-        "max_crush_ratio": ratio.max(axis=1),
-    }
-    for j, member in enumerate(design.members):
-        frame[f"energy_fraction_{member.id}"] = work[:, j] / e0
-        frame[f"beyond_length_energy_fraction_{member.id}"] = beyond[:, j] / e0
-        frame[f"max_deformation_{member.id}_m"] = M[:, j, layout.MAX_D]
-        frame[f"max_crush_ratio_{member.id}"] = ratio[:, j]
-        frame[f"consumed_{member.id}_ms"] = M[:, j, layout.CONSUMED_T] * 1000.0
-        frame[f"min_work_{member.id}_J"] = M[:, j, layout.WORK_MIN]
-    free, _, _ = design.topology()
-    for k, i in enumerate(free):
-        frame[f"rebound_{design.masses[i].id}_mps"] = np.maximum(0.0, -out["v_min"][:, k])
-    return pd.DataFrame(frame)
+    return P, failure, options
 
 
 def run_arrays(P, mass, rear, front, v0, e0, contact, options, accelerations=None):

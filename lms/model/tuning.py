@@ -37,7 +37,7 @@ class Tuning:
     stiffness_npm: np.ndarray
     capacity_j: np.ndarray
 
-    def to_frame(self):
+    def to_pandas(self):
         """The tuning as a DataFrame indexed by member id."""
         import pandas as pd
 

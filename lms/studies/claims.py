@@ -50,20 +50,20 @@ def _result(results, mode):
 
 def _zone_at_peak(results, mode, member):
     r = _result(results, mode)
-    h = r.history
+    h = r.to_pandas()
     row = int(np.argmin(np.abs(h["t_s"].to_numpy() - r.peak_time_s)))
     return float(h[f"zone_{member}"].iloc[row])
 
 
 def _stop_ms(r, mass):
-    v = r.history[f"v_{mass}_mps"].to_numpy()
-    t = r.history["t_s"].to_numpy()
+    v = r.to_pandas()[f"v_{mass}_mps"].to_numpy()
+    t = r.to_pandas()["t_s"].to_numpy()
     below = np.nonzero(v <= 0.0)[0]
     return float(t[below[0]] * 1000.0) if below.size else math.inf
 
 
 def _oscillation(r, mass):
-    return float(np.abs(np.diff(r.history[f"v_{mass}_mps"].to_numpy())).sum())
+    return float(np.abs(np.diff(r.to_pandas()[f"v_{mass}_mps"].to_numpy())).sum())
 
 
 def _oscillation_rank(results, mode, mass):
@@ -76,7 +76,7 @@ def _oscillation_rank(results, mode, mass):
 def _body_lead(results, mode):
     r = _result(results, mode)
     moving = [m.id for m in r.design.masses if not m.at_barrier]
-    reach = {m: r.history[f"x_{m}_m"].max() for m in moving}
+    reach = {m: r.to_pandas()[f"x_{m}_m"].max() for m in moving}
     body = moving[0]
     return float(reach[body] - max(v for m, v in reach.items() if m != body))
 
@@ -95,10 +95,10 @@ QUANTITIES = {
     "energy_fraction": (lambda res, mode, m: float(_result(res, mode).members.loc[m, "energy_fraction"]), 1),
     "max_deformation_m": (lambda res, mode, m: float(_result(res, mode).members.loc[m, "max_deformation_m"]), 1),
     "max_abs_deformation_m": (
-        lambda res, mode, m: float(_result(res, mode).history[f"deformation_{m}_m"].abs().max()), 1),
+        lambda res, mode, m: float(_result(res, mode).to_pandas()[f"deformation_{m}_m"].abs().max()), 1),
     "crush_ratio": (lambda res, mode, m: float(_result(res, mode).members.loc[m, "max_deformation_m"]
                                                / _result(res, mode).members.loc[m, "crush_length_m"]), 1),
-    "extension_ratio": (lambda res, mode, m: float(max(0.0, -_result(res, mode).history[f"deformation_{m}_m"].min())
+    "extension_ratio": (lambda res, mode, m: float(max(0.0, -_result(res, mode).to_pandas()[f"deformation_{m}_m"].min())
                                                    / _result(res, mode).members.loc[m, "crush_length_m"]), 1),
     "consumed_ms": (lambda res, mode, m: _nan_to_inf(_result(res, mode).members.loc[m, "consumed_ms"]), 1),
     "zone_at_peak": (_zone_at_peak, 1),
@@ -106,7 +106,7 @@ QUANTITIES = {
     "stop_ms": (lambda res, mode, m: _stop_ms(_result(res, mode), m), 1),
     "stop_lead_ms": (lambda res, mode, m: _stop_ms(_result(res, mode), _result(res, mode).design.masses[0].id)
                      - _stop_ms(_result(res, mode), m), 1),
-    "max_x_m": (lambda res, mode, m: float(_result(res, mode).history[f"x_{m}_m"].max()), 1),
+    "max_x_m": (lambda res, mode, m: float(_result(res, mode).to_pandas()[f"x_{m}_m"].max()), 1),
     "oscillation_rank": (_oscillation_rank, 1),
     "crush_gap_m": (lambda res, mode, a, b: float(_result(res, mode).members.loc[a, "max_deformation_m"]
                                                   - _result(res, mode).members.loc[b, "max_deformation_m"]), 2),

@@ -232,7 +232,7 @@ def search_energy_indices(design, options=None, *, members=None, bounds=(0.0, 1.
         candidates = designs_for(x)
         counter["evaluations"] += len(candidates)
         sums = [sum(m.energy_index for m in c.members) for c in candidates]
-        return objective(simulate_batch(candidates, options), sums, limits, design.member_ids)
+        return objective(simulate_batch(candidates, options).to_pandas(), sums, limits, design.member_ids)
 
     generations = []
     start = time.perf_counter()

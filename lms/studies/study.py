@@ -12,7 +12,7 @@ from lms.model.options import BOTTOMING, TWO_WAY, UNLOADING, Options
 from lms.model.design import body_travel_limit
 from lms.model.layout import G
 from lms.model.result import BEYOND_LENGTH_WARNING
-from lms.model.simulate import at_its_step, simulate
+from lms.model.simulate import simulate
 
 MODES = ("normal", "reversed")
 HEADLINES = ("peak_body_decel_g", "front_share", "kinetic_energy_fraction_end", "body_stop_ms")
@@ -21,12 +21,13 @@ HEADLINES = ("peak_body_decel_g", "front_share", "kinetic_energy_fraction_end", 
 def run_modes(dataset, options, *, gamma=None, v0_mps=None):
     """Simulate both structural modes with one set of options: ``{mode: CrashResult}``.
 
-    A law that needs a finer step than ``options.dt_s`` (a solid stack) gets it (`at_its_step`).
+    A law that needs a finer step than ``options.dt_s`` (a solid stack) gets it under the default
+    ``options.step`` (`lms.model.simulate.resolve_step`).
     """
     out = {}
     for mode in MODES:
         design = dataset.design(mode, gamma=gamma, v0_mps=v0_mps)
-        out[mode] = simulate(design, at_its_step(design, options))
+        out[mode] = simulate(design, options)
     return out
 
 

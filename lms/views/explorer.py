@@ -22,7 +22,7 @@ from lms.files import write_atomic
 from lms.model.layout import G
 from lms.model.options import BOTTOMING, TWO_WAY, UNLOADING, Options
 from .plots import BEYOND_LABEL, energy_layers
-from lms.model.simulate import at_its_step, simulate
+from lms.model.simulate import simulate
 from .svgframe import SvgFrames
 
 LAMBDA_SUM_WARNING = 1.2  # above this the members could absorb far more than E0: say so
@@ -207,8 +207,7 @@ class Explorer:
             return
         try:
             design = self.design()
-            options = at_its_step(design, self.options())  # a solid stack gets the finer step it needs
-            result = simulate(design, options)
+            result = simulate(design, self.options())  # a solid stack gets the finer step it needs (Options.step)
         except (ValueError, KeyError) as error:
             self.status.value = f"<b style='color:#c0392b'>Rejected, showing the last good result:</b> {error}"
             return
@@ -324,7 +323,7 @@ class Explorer:
 
     def _limits(self, r):
         """Axis limits rounded to coarse steps, so that most updates keep them (and the cached axes)."""
-        h = r.history
+        h = r.to_pandas()
         limit = dict(r.design.criteria).get("peak_body_decel_max_g", 0.0)
         measured = 0.0 if self.test_pulse is None else float(self.test_pulse.max())
         top_g = 20 * np.ceil(max(1.1 * limit, 1.05 * r.peak_body_decel_g, 1.05 * measured, 1.0) / 20)
@@ -337,7 +336,7 @@ class Explorer:
                 (0.0, 100.0))  # λ and absorbed shares lie in [0, 1]: one scale for every design
 
     def _draw(self, r):
-        h = r.history
+        h = r.to_pandas()
         t = h["t_s"].to_numpy() * 1000
         (acc, crush), (energy, bars) = self._axes
         body = r.design.masses[0]
@@ -392,7 +391,7 @@ class Explorer:
     def export_history(self, folder):
         """Write the current result's history as ``<folder>/history-<mode>.csv``."""
         path = Path(folder) / f"history-{self.result.design.mode}.csv"
-        return write_atomic(path, lambda tmp: self.result.history.to_csv(tmp, index=False))
+        return write_atomic(path, lambda tmp: self.result.to_pandas().to_csv(tmp, index=False))
 
     # -- layout -------------------------------------------------------------------
     def _layout(self):

@@ -16,6 +16,7 @@ from matplotlib.patches import Patch, Rectangle
 
 from lms.model import layout
 from . import palette
+from lms.model import result as result_module
 from lms.model.result import ZONE_NAMES
 from lms.model.tables import member_table
 
@@ -30,12 +31,27 @@ def _runs(results):
     return dict(results) if isinstance(results, dict) else {results.design.mode: results}
 
 
-def _figure(title, size=(9.5, 4.5)):
-    fig = Figure(figsize=size, layout="constrained")
-    ax = fig.add_subplot()
+def _figure(title, size=(9.5, 4.5), ax=None):
+    """The figure and Axes of a one-panel figure: a new one, or the given `ax` and its figure; titled, gridded."""
+    if ax is None:
+        fig = Figure(figsize=size, layout="constrained")
+        ax = fig.add_subplot()
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
-    return fig, ax
+    return ax.figure, ax
+
+
+def _grid(axes, rows, cols, size, n=None):
+    """The figure and panels of a multi-panel figure: a new ``rows x cols`` one (its first `n` panels),
+    or the given `axes`, one Axes per panel (the figure is the first one's)."""
+    n = rows * cols if n is None else n
+    if axes is None:
+        fig = Figure(figsize=size, layout="constrained")
+        return fig, [fig.add_subplot(rows, cols, k + 1) for k in range(n)]
+    axes = list(np.ravel(np.asarray(axes, dtype=object)))
+    if len(axes) != n:
+        raise ValueError(f"axes: expected {n} Axes, one per panel; got {len(axes)}")
+    return axes[0].figure, axes
 
 
 def _outside(ax, handles=None, title=None, anchor=1.0, loc="upper left", **kwargs):
@@ -74,28 +90,45 @@ def _run_legend(ax, runs, anchor=0.0):
 def _series(ax, runs, items, column, kind):
     """Lines of one history column per item (mass or member) and run: colour = item, style = run."""
     for k, (label, r) in enumerate(runs.items()):
-        t = r.history["t_s"] * 1000.0
+        h = r.to_pandas()
+        t = h["t_s"] * 1000.0
         for j, (item_id, _) in enumerate(items):
-            ax.plot(t, r.history[column.format(item_id)], color=palette.color(kind, item_id, j), linewidth=1.5,
+            ax.plot(t, h[column.format(item_id)], color=palette.color(kind, item_id, j), linewidth=1.5,
                     **_run_line(k, label, len(t)))
     _outside(ax, [Line2D([], [], color=palette.color(kind, item_id, j), linewidth=2, label=name)
                   for j, (item_id, name) in enumerate(items)], title="mass" if kind == "mass" else "member")
     _run_legend(ax, runs)
 
 
-def displacements(results):
-    """Displacement of every mass over time (the paper's Figure 3)."""
-    return _mass_series(results, "x_{}_m", "Displacement of the masses", "displacement x [m]")
+# Every figure function takes ``ax=None`` (one panel) or ``axes=None`` (a sequence of Axes, one per
+# panel) and returns the figure: a new one if none is given, else the given Axes' figure, drawn into.
 
 
-def velocities(results):
-    """Velocity of every mass over time (the paper's Figure 4)."""
-    return _mass_series(results, "v_{}_mps", "Velocity of the masses", "velocity v [m/s]")
+def displacements(results, ax=None):
+    """Displacement of every mass over time (the paper's Figure 3).
+
+    Parameters
+    ----------
+    results : lms.CrashResult or dict
+        One result, or ``{label: CrashResult}`` overlaid.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw; a new figure if omitted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    return _mass_series(results, "x_{}_m", "Displacement of the masses", "displacement x [m]", ax)
 
 
-def _mass_series(results, pattern, title, ylabel):
+def velocities(results, ax=None):
+    """Velocity of every mass over time (the paper's Figure 4); arguments as `displacements`."""
+    return _mass_series(results, "v_{}_mps", "Velocity of the masses", "velocity v [m/s]", ax)
+
+
+def _mass_series(results, pattern, title, ylabel, ax):
     runs = _runs(results)
-    fig, ax = _figure(title)
+    fig, ax = _figure(title, ax=ax)
     first = next(iter(runs.values()))
     _series(ax, runs, [(m.id, m.name) for m in first.design.masses], pattern, "mass")
     ax.set_xlabel("time t [ms]")
@@ -103,16 +136,18 @@ def _mass_series(results, pattern, title, ylabel):
     return fig
 
 
-def body_acceleration(results):
-    """Deceleration of the body in g, with the design limit and each run's peak marked on its own curve."""
+def body_acceleration(results, ax=None):
+    """Deceleration of the body in g, with the design limit and each run's peak marked on its own curve;
+    arguments as `displacements`."""
     runs = _runs(results)
-    fig, ax = _figure("Body deceleration")
+    fig, ax = _figure("Body deceleration", ax=ax)
     limit = None
     top = 0.0
     for k, (label, r) in enumerate(runs.items()):
         body = r.design.masses[0]
-        t = r.history["t_s"] * 1000.0
-        decel = -r.history[f"a_{body.id}_mps2"] / G
+        h = r.to_pandas()
+        t = h["t_s"] * 1000.0
+        decel = -h[f"a_{body.id}_mps2"] / G
         style = palette.run_style(label, k)
         ax.plot(t, decel, color=style["color"], linestyle=style["linestyle"], linewidth=1.6,
                 label=f"{body.name} ({label}): peak {r.peak_body_decel_g:.1f} g at {r.peak_time_s * 1000:.1f} ms")
@@ -140,10 +175,11 @@ def body_acceleration(results):
     return fig
 
 
-def crush(results, members, title):
-    """Axial crush (deformation) of the given members over time (Figures 5 and 6)."""
+def crush(results, members, title, ax=None):
+    """Axial crush (deformation) of the given members (ids) over time (Figures 5 and 6); `results` and
+    `ax` as `displacements`."""
     runs = _runs(results)
-    fig, ax = _figure(title)
+    fig, ax = _figure(title, ax=ax)
     first = next(iter(runs.values()))
     _series(ax, runs, [(m, first.design.member(m).name) for m in members], "deformation_{}_m", "member")
     ax.axhline(0.0, color="black", linewidth=0.5)
@@ -152,14 +188,14 @@ def crush(results, members, title):
     return fig
 
 
-def strong_crush(results):
-    """Figure 5: front frame, radiator, sheet metal, torque box."""
-    return crush(results, STRONG, "Axial crush of the strongly deformed members")
+def strong_crush(results, ax=None):
+    """Figure 5: front frame, radiator, sheet metal, torque box (`crush`)."""
+    return crush(results, STRONG, "Axial crush of the strongly deformed members", ax)
 
 
-def weak_crush(results):
-    """Figure 6: drive-line, firewall, engine and transmission mounts."""
-    return crush(results, WEAK, "Axial crush of the other members")
+def weak_crush(results, ax=None):
+    """Figure 6: drive-line, firewall, engine and transmission mounts (`crush`)."""
+    return crush(results, WEAK, "Axial crush of the other members", ax)
 
 
 BEYOND_LABEL = "beyond the crush lengths (all members)"
@@ -172,7 +208,7 @@ def energy_layers(result):
     lengths (zone 4) is one layer of its own, above them, so that what a result rests on zone 4
     can be seen.
     """
-    h = result.history
+    h = result.to_pandas()
     members = result.design.members
     names = ["contact loss (bumper)"] + [m.name for m in members] + [BEYOND_LABEL, "kinetic energy"]
     colors = [palette.CONTACT_COLOR] + [palette.color("member", m.id, j) for j, m in enumerate(members)] + \
@@ -184,17 +220,29 @@ def energy_layers(result):
     return names, colors, layers / 1000.0
 
 
-def _panels(runs, height):
-    """A figure with one panel per run, stacked: yields (figure, axes, label, result)."""
-    fig = Figure(figsize=(11, height * len(runs)), layout="constrained")
-    return fig, [(fig.add_subplot(len(runs), 1, k + 1), label, r) for k, (label, r) in enumerate(runs.items())]
+def _panels(runs, height, axes):
+    """One panel per run, stacked (or the given `axes`): (figure, [(axes, label, result)])."""
+    fig, grid = _grid(axes, len(runs), 1, (11, height * len(runs)))
+    return fig, [(ax, label, r) for ax, (label, r) in zip(grid, runs.items())]
 
 
-def energy(result):
-    """Energy history (Figure 7): kinetic, each member's work (stacked), contact loss, their sum vs E0."""
-    fig, panels = _panels(_runs(result), 4.5)
+def energy(result, axes=None):
+    """Energy history (Figure 7): kinetic, each member's work (stacked), contact loss, their sum vs E0.
+
+    Parameters
+    ----------
+    result : lms.CrashResult or dict
+        One result, or ``{label: CrashResult}``: one panel each.
+    axes : sequence of matplotlib.axes.Axes, optional
+        One per panel; a new figure if omitted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig, panels = _panels(_runs(result), 4.5, axes)
     for ax, label, r in panels:
-        h = r.history
+        h = r.to_pandas()
         t = h["t_s"] * 1000.0
         names, colors, layers = energy_layers(r)
         patches = ax.stackplot(t, *layers, colors=colors, labels=names, alpha=0.9, edgecolor="white", linewidth=0.3)
@@ -225,20 +273,33 @@ def _zone_shade(z):
                 linewidth=0)
 
 
-def force_paths(result):
-    """Each member's force-deformation path over its envelope, zones shaded in greys (Figure 2b)."""
+def force_paths(result, axes=None):
+    """Each member's force-deformation path over its envelope, zones shaded in greys (Figure 2b).
+
+    Parameters
+    ----------
+    result : lms.CrashResult
+    axes : sequence of matplotlib.axes.Axes, optional
+        One per member, in member order; a new figure (four panels a row) if omitted. The title
+        and the legend go on the figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     r = result
     P = member_table(r.design, r.options, r.tuning)
     n = len(r.design.members)
     cols = 4
     rows = int(np.ceil(n / cols))
-    fig = Figure(figsize=(4 * cols, 3.2 * rows), layout="constrained")
+    fig, panels = _grid(axes, rows, cols, (4 * cols, 3.2 * rows), n)
+    h = r.to_pandas()
     fig.suptitle(f"Force-deformation paths over the envelopes ({r.design.mode}; unloading {r.options.unloading}, "
                  f"bottoming {r.options.bottoming})")
     for j, member in enumerate(r.design.members):
-        ax = fig.add_subplot(rows, cols, j + 1)
-        d = r.history[f"deformation_{member.id}_m"].to_numpy()
-        f = r.history[f"force_{member.id}_N"].to_numpy() / 1000.0
+        ax = panels[j]
+        d = h[f"deformation_{member.id}_m"].to_numpy()
+        f = h[f"force_{member.id}_N"].to_numpy() / 1000.0
         p = P[j]
         right = max(1.15 * p[layout.L], 1.05 * d.max())
         left = min(0.0, 1.05 * d.min()) if member.two_way else -p[layout.C] - 0.02 * right
@@ -268,9 +329,10 @@ def force_paths(result):
     return fig
 
 
-def energy_split(results):
-    """Table 1 beside the simulation: lambda and the energy each member absorbed, as bars."""
-    fig, panels = _panels(_runs(results), 3.8)
+def energy_split(results, axes=None):
+    """Table 1 beside the simulation: lambda and the energy each member absorbed, as bars; one panel per
+    run, arguments as `energy`."""
+    fig, panels = _panels(_runs(results), 3.8, axes)
     for ax, label, r in panels:
         m = r.members
         x = np.arange(len(m))
@@ -296,6 +358,11 @@ def energy_table(result):
     return table.rename(columns={"lambda": "λ (Table 1) [%]", "energy_fraction": "absorbed [%]",
                                  "difference": "absorbed − λ [%]"})
 
+
+# The figures of one result, as `lms.CrashResult.plot` draws them (registered there: the model
+# imports no view).
+result_module.PLOT_KINDS.update({f.__name__: f for f in (displacements, velocities, body_acceleration, strong_crush,
+                                                         weak_crush, energy, energy_split, force_paths)})
 
 FIGURES = {
     "displacement": displacements,
@@ -326,14 +393,20 @@ def save_all(results, folder, prefix=""):
     return paths
 
 
-def variant_holds(study):
-    """Which claims hold under which reading of the paper's ambiguities (a grid), best reading first."""
+def variant_holds(study, ax=None):
+    """Which claims hold under which reading of the paper's ambiguities (a grid), best reading first.
+
+    `study`: a `lms.studies.study.VariantStudy`; `ax`: where to draw (the legend goes on its figure),
+    a new figure if omitted. Returns the figure.
+    """
     holds = study.holds.astype(float)
     order = [f"{u}/{b}/{t}" for u, b, t in zip(study.table["unloading"], study.table["bottoming"],
                                                study.table["two_way"])]
     holds = holds[order]
-    fig = Figure(figsize=(12, 0.26 * len(holds) + 3.0), layout="constrained")
-    ax = fig.add_subplot()
+    if ax is None:
+        fig = Figure(figsize=(12, 0.26 * len(holds) + 3.0), layout="constrained")
+        ax = fig.add_subplot()
+    fig = ax.figure
     cmap = matplotlib.colormaps["cividis"]  # colour-blind safe, and readable in grey
     ax.imshow(holds.to_numpy(), aspect="auto", cmap=cmap, vmin=0, vmax=1)
     ax.set_xticks(np.arange(-0.5, len(order)), minor=True)
@@ -360,13 +433,15 @@ def variant_holds(study):
     return fig
 
 
-def variant_overlay(results_by_variant, column, ylabel, title, scale=1.0):
-    """One history column of several variants, overlaid: ``{label: CrashResult}``."""
-    fig, ax = _figure(title)
+def variant_overlay(results_by_variant, column, ylabel, title, scale=1.0, ax=None):
+    """One history column of several variants, overlaid: ``{label: CrashResult}``; drawn into `ax` if
+    given, else a new figure. Returns the figure."""
+    fig, ax = _figure(title, ax=ax)
     for k, (label, r) in enumerate(results_by_variant.items()):
         style = palette.run_style(label, k)
-        t = r.history["t_s"] * 1000.0
-        ax.plot(t, r.history[column] * scale, color=style["color"], linestyle=style["linestyle"],
+        h = r.to_pandas()
+        t = h["t_s"] * 1000.0
+        ax.plot(t, h[column] * scale, color=style["color"], linestyle=style["linestyle"],
                 marker=style["marker"], markevery=_markevery(k, len(t)), markersize=4,
                 markerfacecolor="white", linewidth=1.5, label=label)
     ax.set_xlabel("time t [ms]")
@@ -375,14 +450,18 @@ def variant_overlay(results_by_variant, column, ylabel, title, scale=1.0):
     return fig
 
 
-def sensitivity_plot(table):
-    """Headline numbers against dt and gamma (output of `lms.studies.study.sensitivity`)."""
-    fig = Figure(figsize=(11, 6), layout="constrained")
+def sensitivity_plot(table, axes=None):
+    """Headline numbers against dt and gamma (output of `lms.studies.study.sensitivity`).
+
+    `axes`: four Axes (dt then γ, each peak then front share), a new 2 x 2 figure if omitted.
+    Returns the figure.
+    """
+    fig, grid = _grid(axes, 2, 2, (11, 6))
     quantities = [("peak_body_decel_g", "peak body deceleration [g]", 1.0), ("front_share", "front share [%]", 100.0)]
     for row, (parameter, xlabel, log) in enumerate([("dt_s", "step dt [s]", True), ("gamma", "tolerance factor γ", False)]):
         sub = table[table["parameter"] == parameter]
         for col, (quantity, ylabel, scale) in enumerate(quantities):
-            ax = fig.add_subplot(2, 2, 2 * row + col + 1)
+            ax = grid[2 * row + col]
             for k, (mode, part) in enumerate(sub.groupby("mode", sort=False)):
                 style = palette.run_style(mode, k)
                 ax.plot(part["value"], part[quantity] * scale, color=style["color"], linestyle=style["linestyle"],
@@ -405,15 +484,6 @@ def sensitivity_plot(table):
 MEASURED_COLOR = palette.OKABE_ITO["black"]
 
 
-def _axes(ax, title, size=(9.5, 4.5)):
-    if ax is None:
-        fig, ax = _figure(title, size)
-        return fig, ax
-    ax.set_title(title)
-    ax.grid(True, alpha=0.3)
-    return ax.figure, ax
-
-
 def measured_pulse_line(ax, t_s, decel_g, label="measured (test)", **kwargs):
     """Draw a measured deceleration pulse [g] on `ax` against time [ms]; returns the Line2D."""
     style = dict(color=MEASURED_COLOR, linewidth=1.3, linestyle="-", zorder=3)
@@ -432,7 +502,7 @@ def pulse_overlay(comparison, mass="body", ax=None):
     """
     rating = comparison.ratings[mass]
     name = comparison.design.mass(mass).name
-    fig, ax = _axes(ax, f"{name}: ISO 18571 {rating.overall:.3f} ({rating.grade})")
+    fig, ax = _figure(f"{name}: ISO 18571 {rating.overall:.3f} ({rating.grade})", ax=ax)
     p = comparison.pulses
     measured_pulse_line(ax, p["t_s"], p[f"measured_{mass}_g"])
     index = comparison.design.mass_ids.index(mass)
@@ -447,12 +517,15 @@ def pulse_overlay(comparison, mass="body", ax=None):
     return fig
 
 
-def fit_overlays(comparison, title=None):
-    """Every measured mass's pulse beside its simulated one, one panel each (`pulse_overlay`)."""
+def fit_overlays(comparison, title=None, axes=None):
+    """Every measured mass's pulse beside its simulated one, one panel each (`pulse_overlay`).
+
+    `axes`: one Axes per measured mass, a new figure (stacked panels) if omitted. Returns the figure.
+    """
     masses = [c[len("measured_"):-len("_g")] for c in comparison.pulses.columns if c.startswith("measured_")]
-    fig = Figure(figsize=(10, 3.6 * len(masses)), layout="constrained")
-    for k, mass in enumerate(masses):
-        pulse_overlay(comparison, mass, fig.add_subplot(len(masses), 1, k + 1))
+    fig, grid = _grid(axes, len(masses), 1, (10, 3.6 * len(masses)))
+    for ax, mass in zip(grid, masses):
+        pulse_overlay(comparison, mass, ax)
     if title:
         fig.suptitle(title)
     return fig
@@ -472,7 +545,7 @@ def test_channels(test, curves, cfc=60, ax=None):
     """
     from lms.crashtests.pulse import cfc_filter, remove_bias
 
-    fig, ax = _axes(ax, f"Test {test.test_number}: raw (light) and CFC {cfc:g} (dark) channels", (10, 4.8))
+    fig, ax = _figure(f"Test {test.test_number}: raw (light) and CFC {cfc:g} (dark) channels", (10, 4.8), ax)
     units = set()
     for k, key in enumerate(curves):
         series = test.signal(key)
@@ -490,7 +563,7 @@ def test_channels(test, curves, cfc=60, ax=None):
     return fig
 
 
-def predictions_plot(table, measured=None, title=None):
+def predictions_plot(table, measured=None, title=None, axes=None):
     """A (fitted) car at other impact speeds: peak, crush, rebound and restitution against speed (`lms.crashtests.predict.predict`).
 
     Parameters
@@ -503,12 +576,14 @@ def predictions_plot(table, measured=None, title=None):
         (any of ``rebound_mps``, ``body_restitution``, ``residual_crush_m`` too), drawn as black crosses
         (a test's accelerometer gives the body's rebound).
     title : str, optional
+    axes : sequence of matplotlib.axes.Axes, optional
+        Four (peak, crush, rebound, restitution); a new 2 x 2 figure if omitted.
 
     Returns
     -------
     matplotlib.figure.Figure
     """
-    fig = Figure(figsize=(11, 7.6), layout="constrained")
+    fig, grid = _grid(axes, 2, 2, (11, 7.6))
     # (column, its label, a second column drawn dotted, its label, y label)
     panels = (("peak_g", "prediction", None, None, "peak body deceleration [g] (CFC 60)"),
               ("dynamic_crush_m", "largest (dynamic crush), prediction", "separation_crush_m",
@@ -519,7 +594,7 @@ def predictions_plot(table, measured=None, title=None):
                "restitution e = rebound / V0 [-]"))
     color = palette.MASS_COLORS["body"]
     for k, (column, label, second, second_label, ylabel) in enumerate(panels):
-        ax = fig.add_subplot(2, 2, k + 1)
+        ax = grid[k]
         if column not in table:
             ax.set_visible(False)
             continue

@@ -37,16 +37,35 @@ def _axes(ax, size=(7, 4.5)):
     return fig, fig.add_subplot()
 
 
-def scatter_matrix(frame, parameters, outputs, max_points=4000, seed=0):
+def _row(axes, n, size):
+    """The figure and panels of a multi-panel figure: a new one with `n` panels side by side, or the
+    given `axes`, one Axes per panel (the figure is the first one's)."""
+    if axes is None:
+        fig = Figure(figsize=size, layout="constrained")
+        return fig, list(fig.subplots(1, n, squeeze=False)[0])
+    axes = list(np.ravel(np.asarray(axes, dtype=object)))
+    if len(axes) != n:
+        raise ValueError(f"axes: expected {n} Axes, one per panel; got {len(axes)}")
+    return axes[0].figure, axes
+
+# Every figure function takes ``ax=None`` (one panel) or ``axes=None`` (one Axes per panel) and
+# returns the figure: a new one if none is given, else the given Axes' figure, drawn into.
+
+
+def scatter_matrix(frame, parameters, outputs, max_points=4000, seed=0, axes=None):
     """Each output against each parameter (rows: outputs, columns: parameters), designs that ran.
 
-    At most `max_points` designs are drawn (a seeded random subset).
+    At most `max_points` designs are drawn (a seeded random subset). `axes`: a (n_outputs,
+    n_parameters) array of Axes, a new figure (shared axes per row and column) if omitted.
     """
     ran = frame[~frame["failed"]]
     if len(ran) > max_points:
         ran = ran.sample(max_points, random_state=seed)
-    fig = Figure(figsize=(2.2 * len(parameters) + 1, 1.9 * len(outputs) + 0.8), layout="constrained")
-    axes = fig.subplots(len(outputs), len(parameters), squeeze=False, sharex="col", sharey="row")
+    if axes is None:
+        fig = Figure(figsize=(2.2 * len(parameters) + 1, 1.9 * len(outputs) + 0.8), layout="constrained")
+        axes = fig.subplots(len(outputs), len(parameters), squeeze=False, sharex="col", sharey="row")
+    axes = np.asarray(axes, dtype=object).reshape(len(outputs), len(parameters))
+    fig = axes[0, 0].figure
     for r, output in enumerate(outputs):
         for c, parameter in enumerate(parameters):
             ax = axes[r, c]
@@ -81,20 +100,19 @@ def sensitivity_bars(indices, output, ax=None):
     return fig
 
 
-def sensitivity_panel(indices, outputs, title="Sobol' indices"):
-    """`sensitivity_bars` of several outputs side by side."""
-    fig = Figure(figsize=(4.2 * len(outputs), 4.2), layout="constrained")
-    axes = fig.subplots(1, len(outputs), squeeze=False)[0]
+def sensitivity_panel(indices, outputs, title="Sobol' indices", axes=None):
+    """`sensitivity_bars` of several outputs side by side (`axes`: one per output)."""
+    fig, axes = _row(axes, len(outputs), (4.2 * len(outputs), 4.2))
     for ax, output in zip(axes, outputs):
         sensitivity_bars(indices, output, ax=ax)
     fig.suptitle(title)
     return fig
 
 
-def convergence_plot(convergence, outputs, index="ST"):
-    """An index of each parameter against the base samples N (doubling), with its interval."""
-    fig = Figure(figsize=(4.2 * len(outputs), 3.8), layout="constrained")
-    axes = fig.subplots(1, len(outputs), squeeze=False)[0]
+def convergence_plot(convergence, outputs, index="ST", axes=None):
+    """An index of each parameter against the base samples N (doubling), with its interval (`axes`: one
+    per output)."""
+    fig, axes = _row(axes, len(outputs), (4.2 * len(outputs), 3.8))
     for ax, output in zip(axes, outputs):
         part = convergence[convergence["output"] == output]
         for k, (parameter, rows) in enumerate(part.groupby("parameter", sort=False)):
@@ -112,10 +130,9 @@ def convergence_plot(convergence, outputs, index="ST"):
     return fig
 
 
-def morris_plot(table, outputs):
-    """Morris mu* (with its interval) against sigma, per output."""
-    fig = Figure(figsize=(4.2 * len(outputs), 3.8), layout="constrained")
-    axes = fig.subplots(1, len(outputs), squeeze=False)[0]
+def morris_plot(table, outputs, axes=None):
+    """Morris mu* (with its interval) against sigma, per output (`axes`: one per output)."""
+    fig, axes = _row(axes, len(outputs), (4.2 * len(outputs), 3.8))
     for ax, output in zip(axes, outputs):
         part = table[table["output"] == output]
         for k, row in enumerate(part.itertuples()):

@@ -113,7 +113,7 @@ def log_result(result, recording, root, index=0):
     body's deceleration) take its colour (`lms.views.palette.run_style`), so two modes differ.
     """
     rr = _rr()
-    h = result.history
+    h = result.to_pandas()
     design = result.design
     root = "/" + root.strip("/")
     times = rr.TimeColumn(TIMELINE, duration=h["t_s"].to_numpy())
@@ -163,7 +163,7 @@ def warnings_text(result):
 
 def _log_schematic(result, recording, root, times):
     rr = _rr()
-    h = result.history
+    h = result.to_pandas()
     design = result.design
     n = len(h)
     positions = layout(design)
@@ -328,7 +328,7 @@ def save_recording(results, path, tests=None):
         if not name or "/" in name or name in results or name == "test":
             raise ValueError(f"test name {name!r}: expected a label without '/', other than the runs' "
                              f"({', '.join(results)})")
-    t_end = max(float(r.history["t_s"].iloc[-1]) for r in results.values())
+    t_end = max(float(r.to_pandas()["t_s"].iloc[-1]) for r in results.values())
 
     def write(tmp):
         recording = rr.RecordingStream(APPLICATION_ID, recording_id=f"lms-{'-'.join(results)}")

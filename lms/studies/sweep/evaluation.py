@@ -158,8 +158,8 @@ class SweepResult:
         """Designs this call evaluated per second of wall time. [1/s]"""
         return self.designs_run / self.elapsed_s if self.elapsed_s > 0 else float("nan")
 
-    def frame(self):
-        """The whole sweep as one DataFrame (`read_sweep`)."""
+    def to_pandas(self):
+        """The whole sweep as one DataFrame, one row per design (`read_sweep`: read from disk each call)."""
         return read_sweep(self.path)
 
 

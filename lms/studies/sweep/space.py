@@ -6,7 +6,7 @@ the options it runs under, and one ``[[parameter]]`` table per swept quantity::
     dataset = "../ofochebe2015"        # relative to this file; default: the paper's dataset
     mode = "normal"
 
-    [options]                          # lms.Options fields, plus the step rule
+    [options]                          # lms.Options fields, the step rule among them
     t_end_s = 0.15
     step = "flag"                      # or "finest"
 
@@ -36,7 +36,7 @@ import numpy as np
 
 from lms.model import design as _design
 from lms.model.dataset import PAPER_DATASET, DatasetError, ProblemsError, load_dataset, read_text
-from lms.model.options import Options, steps_problem
+from lms.model.options import STEP_RULES, Options, steps_problem  # noqa: F401  (STEP_RULES: the sweep's too)
 from lms.model.tables import MEMBER_FIELDS, Batch, design_problems, law_limits, member_tables
 
 
@@ -65,9 +65,11 @@ DISTRIBUTIONS = ("uniform", "log-uniform", "levels")
 SAMPLERS = ("sobol", "lhs", "factorial")
 
 
-# "flag": run at options.dt_s and flag a sample whose explicit laws need a finer step as failed
-# (as lms.simulate_batch does); "finest": run every sample at the finest step any sample needs.
-STEP_RULES = ("flag", "finest")
+# The step rules are the model's (`lms.Options.step`): "flag" runs at options.dt_s and flags a sample
+# whose explicit laws need a finer step as failed; "finest" runs every sample at the finest step any
+# sample needs. A sweep flags unless its file says otherwise: one strong sample must not make ten
+# thousand run finer unasked.
+SWEEP_STEP = "flag"
 
 
 TOP_KEYS = ("description", "dataset", "mode", "options", "parameter")
@@ -76,7 +78,7 @@ TOP_KEYS = ("description", "dataset", "mode", "options", "parameter")
 PARAMETER_KEYS = ("name", "distribution", "low", "high", "levels", "points")
 
 
-OPTION_KEYS = tuple(f.name for f in dataclasses.fields(Options)) + ("step",)
+OPTION_KEYS = tuple(f.name for f in dataclasses.fields(Options))
 
 
 @dataclass(frozen=True)
@@ -193,9 +195,8 @@ class Space:
         The base design (dataset and mode of the file); unswept quantities keep its values.
     parameters : tuple of Parameter
     options : lms.Options
-    step : {"flag", "finest"}
-        How a sample whose explicit laws need a finer step than ``options.dt_s`` is treated
-        (`STEP_RULES`).
+        Their ``step`` (`lms.Options.step`, ``"flag"`` unless the file says ``"finest"``) says how a
+        sample whose explicit laws need a finer step than ``options.dt_s`` is treated.
     dataset : str
         The dataset folder.
     """
@@ -205,7 +206,6 @@ class Space:
     design: object
     parameters: tuple
     options: Options
-    step: str = "flag"
     dataset: str = str(PAPER_DATASET)
 
     @property
@@ -233,10 +233,7 @@ class Space:
 
     def with_options(self, **changes):
         """A copy with some options changed (``step`` included), validated again."""
-        step = changes.pop("step", self.step)
-        if step not in STEP_RULES:
-            raise ValueError(f"step = {step!r}, expected one of {', '.join(STEP_RULES)}")
-        return dataclasses.replace(self, options=dataclasses.replace(self.options, **changes), step=step)
+        return dataclasses.replace(self, options=dataclasses.replace(self.options, **changes))
 
     def from_unit(self, u):
         """Map points of the unit hypercube, (n, n_parameters), onto parameter values."""
@@ -306,15 +303,10 @@ class Space:
 
     def options_for(self, values):
         """The options a sample runs under: ``options``, at the finest step any sample needs if ``step="finest"``."""
-        if self.step != "finest":
+        if self.options.step != "finest":
             return self.options
         batch = batch_of(self, np.asarray(values, dtype=float))
-        limit = np.min(_step_limit(self, batch, batch.valid), initial=np.inf)
-        if not limit < self.options.dt_s:
-            return self.options
-        dt = float(limit)
-        every = max(1, int(round(self.options.record_every * self.options.dt_s / dt)))
-        return dataclasses.replace(self.options, dt_s=dt, record_every=every)
+        return self.options.limited_to(np.min(_step_limit(self, batch, batch.valid), initial=np.inf))
 
 
 def load_space(path):
@@ -399,17 +391,14 @@ def load_space(path):
     design = dataset.design(mode)
 
     settings = doc.get("options", {})
-    options, step = Options(), "flag"
+    options = Options(step=SWEEP_STEP)
     if not isinstance(settings, dict):
         add(None, None, "options", settings, "an [options] table")
         settings = {}
     for key in settings:
         if key not in OPTION_KEYS:
             unknown("options", None, key, settings[key], OPTION_KEYS, settings, "an option")
-    step = settings.get("step", "flag")
-    if step not in STEP_RULES:
-        add("options", None, "step", step, f"one of {', '.join(STEP_RULES)}")
-    fields = {k: v for k, v in settings.items() if k in OPTION_KEYS and k != "step"}
+    fields = {"step": SWEEP_STEP, **{k: v for k, v in settings.items() if k in OPTION_KEYS}}
     try:
         options = Options(**fields)
     except (ValueError, TypeError) as error:
@@ -438,7 +427,7 @@ def load_space(path):
         parameters.append(parameter)
     if problems:
         raise SpaceError(name, problems)
-    return Space(name, text, design, tuple(parameters), options, step, str(folder))
+    return Space(name, text, design, tuple(parameters), options, str(folder))
 
 
 def _parameter(entry, i, design, add, unknown, lines, problems):

@@ -77,7 +77,7 @@ def new_manifest(space, n, seed, sampler, chunk, options):
         "sampler": sampler,
         "chunk": int(chunk),
         "n_chunks": int(math.ceil(n / chunk)),
-        "step": space.step,
+        "step": options.step,
         "options": options.to_dict(),
     }
 
