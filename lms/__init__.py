@@ -12,7 +12,8 @@ model's are loaded with it, the others when first used (they need scipy or matpl
 
 lms.model: the car and its crash
     load_dataset, Dataset, DatasetError, PAPER_DATASET, Design, Mass, Member, BARRIER, tune, Tuning,
-    Options, UNLOADING, BOTTOMING, TWO_WAY, simulate, simulate_batch, CrashResult, ZONE_NAMES
+    Options, UNLOADING, BOTTOMING, TWO_WAY, STEP_RULES, simulate, simulate_batch, CrashResult,
+    BatchResult, ZONE_NAMES (`CrashResult.plot(kind)` draws the paper's figures)
 lms.crashtests: real crash tests
     read_nhtsa, read_pulse, read_isomme, CrashTest, rear_seat_pulse, pulse_metrics, iso18571,
     fit_test, FitResult, predict
@@ -31,10 +32,20 @@ from importlib import import_module
 
 from .model.dataset import PAPER_DATASET, Dataset, DatasetError, load_dataset
 from .model.design import BARRIER, Design, Mass, Member
-from .model.options import BOTTOMING, TWO_WAY, UNLOADING, Options
-from .model.result import ZONE_NAMES, CrashResult
+from .model.options import BOTTOMING, STEP_RULES, TWO_WAY, UNLOADING, Options
+from .model.result import ZONE_NAMES, BatchResult, CrashResult
 from .model.simulate import simulate, simulate_batch
 from .model.tuning import Tuning, tune
+from .model import result as _result
+
+
+def _load_plots():
+    """Import the views that draw `CrashResult.plot`'s figures (they register themselves): the package
+    stands above the layers, the model below the views imports none of them."""
+    from lms.views import plots  # noqa: F401
+
+
+_result.load_plots = _load_plots
 
 # name -> module it lives in, imported on first use (scipy, matplotlib: not for `import lms`)
 _LAZY = {
@@ -50,9 +61,9 @@ _LAZY = {
 }
 
 __all__ = [
-    "BARRIER", "BOTTOMING", "PAPER_DATASET", "TWO_WAY", "UNLOADING", "ZONE_NAMES", "CrashResult", "Dataset",
-    "DatasetError", "Design", "Mass", "Member", "Options", "Tuning", "load_dataset", "simulate",
-    "simulate_batch", "tune", *_LAZY,
+    "BARRIER", "BOTTOMING", "PAPER_DATASET", "STEP_RULES", "TWO_WAY", "UNLOADING", "ZONE_NAMES", "BatchResult",
+    "CrashResult", "Dataset", "DatasetError", "Design", "Mass", "Member", "Options", "Tuning", "load_dataset",
+    "simulate", "simulate_batch", "tune", *_LAZY,
 ]
 
 

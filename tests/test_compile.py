@@ -11,7 +11,7 @@ import pytest
 
 import lms
 from lms.model import kernel, layout
-from lms.model.simulate import member_table
+from lms.model.tables import member_table
 
 pytestmark = pytest.mark.slow  # compiles the kernel again
 
