@@ -171,9 +171,11 @@ def test_options_reject_bad_values():
         lms.Options(stiff_factor=0.5)
 
 
-def test_paper_sign_refuses_a_coarse_step(dataset):
+def test_paper_sign_refuses_a_coarse_step_under_flag_and_refines_it_under_finest(dataset):
     with pytest.raises(ValueError, match="too coarse"):
-        lms.simulate(dataset.design("normal"), lms.Options(unloading="paper-sign", dt_s=1e-3))
+        lms.simulate(dataset.design("normal"), lms.Options(unloading="paper-sign", dt_s=1e-3, step="flag"))
+    finer = lms.simulate(dataset.design("normal"), lms.Options(unloading="paper-sign", dt_s=1e-3, t_end_s=0.01))
+    assert finer.options.dt_s < 1e-3 and finer.options.step == "finest"
 
 
 # -- structural problems of a file: encoding, repeated columns, empty tables --------------------
