@@ -86,3 +86,24 @@ def test_help_lists_the_public_api_by_subpackage():
     done = subprocess.run([sys.executable, "-c", "import lms; help(lms)"], capture_output=True, text=True,
                           env={"PAGER": "cat", "PATH": "/usr/bin:/bin"}, timeout=120)
     assert done.returncode == 0 and "lms.crashtests: real crash tests" in done.stdout, done.stderr
+
+
+def test_every_result_gives_its_table_by_one_name():
+    # one vocabulary: a result's labelled table is to_pandas(), whatever made it
+    from lms.crashtests.bounds import Resolved
+    from lms.crashtests.fit import FitResult
+    from lms.crashtests.pulse import PulseMetrics
+    from lms.model.result import BatchResult, CrashResult
+    from lms.model.tuning import Tuning
+    from lms.studies.sensitivity import SobolResult
+    from lms.studies.study import VariantStudy
+    from lms.studies.sweep.evaluation import SweepResult
+
+    for kind in (CrashResult, BatchResult, FitResult, SweepResult, Tuning, PulseMetrics, VariantStudy, SobolResult,
+                 Resolved):
+        assert callable(getattr(kind, "to_pandas", None)), f"{kind.__name__} has no to_pandas()"
+    for kind in (CrashResult, FitResult):
+        assert callable(getattr(kind, "summary", None)), f"{kind.__name__} has no summary()"
+    for gone in ("to_frame", "frame", "summary_table"):
+        for kind in (CrashResult, BatchResult, FitResult, SweepResult, Tuning, PulseMetrics):
+            assert not hasattr(kind, gone), f"{kind.__name__}.{gone} is a second name for a table"

@@ -92,7 +92,7 @@ def stack_jumps(result):
     member's force just inside it with the largest deformation and rate of the step (0 under rigid
     unloading once yielded; F_S = F_B, no jump, under elastic unloading).
     """
-    from lms.model import kernel
+    from lms.model import kernel, laws
     from lms.model.layout import UNLOADING_CODES
     from lms.model.tables import member_table
 
@@ -111,8 +111,8 @@ def stack_jumps(result):
         jump = np.zeros(len(d) - 1)
         for i in np.nonzero((np.minimum(z[1:], z[:-1]) < 4) & (np.maximum(z[1:], z[:-1]) == 4))[0]:
             rate = (d[i + 1] - d[i]) / result.options.dt_s
-            inner = kernel.one_way_force(p[kernel.L] * (1.0 - 1e-12), rate, p, dmax[i], code, inv_vs)
-            outer = kernel.one_way_force(p[kernel.L] * (1.0 + 1e-12), rate, p, dmax[i], code, inv_vs)
+            inner = laws.one_way_force(p[kernel.L] * (1.0 - 1e-12), rate, p, dmax[i], code, inv_vs)
+            outer = laws.one_way_force(p[kernel.L] * (1.0 + 1e-12), rate, p, dmax[i], code, inv_vs)
             jump[i] = 0.5 * abs(outer - inner) * abs(d[i + 1] - d[i])
         total += np.concatenate([[0.0], np.cumsum(jump)])
     return total / result.e0_j

@@ -290,7 +290,7 @@ class Resolved:
             out += np.maximum(0.0, span - path.limit_m - _PATH_TOLERANCE_M) / path.limit_m
         return out
 
-    def table(self, design=None):
+    def to_pandas(self, design=None):
         """Every bound, one row each: ``parameter``, ``applies_to``, ``low``, ``high``, ``source``,
         ``reason``, and, given the fitted `design`, ``value`` and ``active`` (at a bound, within 1 %
         of the range, or a chain within 1 mm of its room)."""

@@ -142,7 +142,7 @@ class Comparison:
         ``rebound`` [m/s], ``residual_crush`` [m]): ``measured``, ``simulated``, ``error`` and
         ``weight`` in J.
     bounds : pandas.DataFrame or None
-        `lms.crashtests.bounds.Resolved.table` of the design: every bound, its value and whether it is active.
+        `lms.crashtests.bounds.Resolved.to_pandas` of the design: every bound, its value and whether it is active.
     objective_name : str
         ``"whole"`` or ``"pulses"``.
     """
@@ -841,7 +841,7 @@ def compare(design, measured, options=None, *, weights=None, window_s=None, cfc=
     rows = [(m, None, None, errors[m], weights.get(m, 0.0)) for m in masses]
     rows += [(k, targets[k], body_terms[k], errors[k], weights.get(k, 0.0)) for k in targets]
     terms = pd.DataFrame(rows, columns=["term", "measured", "simulated", "error", "weight"]).set_index("term")
-    bound_table = None if bounds is None else bounds.table(design)
+    bound_table = None if bounds is None else bounds.to_pandas(design)
     return Comparison(design, options, result, pd.DataFrame(pulses), window, errors, weights, J, ratings,
                       metrics, constraints, terms, bound_table, objective)
 

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .laws import (  # noqa: F401 (re-exported: the laws the tests and `lms.views.plots` read through the kernel)
+from .laws import (
     jit, inlined, envelope, envelope_work, unloading_slope, one_way_force, bottoming_spring, elastic_line,
     elastic_line_energy, prandtl, clipped,
 )

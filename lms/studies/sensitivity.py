@@ -61,6 +61,10 @@ class SobolResult:
     conf_level: float
     options: object
 
+    def to_pandas(self):
+        """The indices at the full N, one row per output and parameter (`indices`)."""
+        return self.indices
+
 
 def _problem(space):
     return {"num_vars": len(space.parameters), "names": list(space.names),

@@ -140,6 +140,10 @@ class VariantStudy:
     holds: pd.DataFrame
     evaluations: dict
 
+    def to_pandas(self):
+        """The readings ranked, one row each (`table`)."""
+        return self.table
+
     @property
     def best(self):
         """(unloading, bottoming, two_way) of the reading `DEFAULT_RULE` picks."""

@@ -308,12 +308,12 @@ def force_paths(result, axes=None):
             if edges[z] > edges[z - 1]:
                 ax.axvspan(edges[z - 1], edges[z], **_zone_shade(z))
         grid = np.linspace(left, right, 400)
-        from lms.model import kernel
+        from lms.model import laws
 
-        row = tuple(float(c) for c in p)  # the parameter tuple the kernel's laws take
-        env = np.array([kernel.envelope(x, row) for x in grid])
+        row = tuple(float(c) for c in p)  # the parameter tuple the laws take
+        env = np.array([laws.envelope(x, row) for x in grid])
         if member.two_way:
-            env = np.where(grid < 0, [-kernel.envelope(-x, row) for x in grid], env)
+            env = np.where(grid < 0, [-laws.envelope(-x, row) for x in grid], env)
         # the path broad and coloured, the envelope thin and black on top: both show where they agree
         ax.plot(d, f, color=palette.color("member", member.id, j), linewidth=2.6, label="path", zorder=2)
         ax.plot(grid, env / 1000.0, color="black", linewidth=0.9, label="envelope", zorder=3)
