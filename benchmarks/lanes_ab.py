@@ -33,7 +33,7 @@ import builds  # noqa: E402
 import lms  # noqa: E402
 import record  # noqa: E402
 from kernel_speed import random_designs  # noqa: E402
-from lms import layout  # noqa: E402
+from lms.model import layout  # noqa: E402
 from lms.model.simulate import largest_step  # noqa: E402
 
 
@@ -77,7 +77,7 @@ def main():
     design = lms.load_dataset().design("normal")
     designs = random_designs(design, args.designs)
     options = dataclasses.replace(options, dt_s=min(largest_step(d, options) for d in [design, *designs]))
-    P, _ = importlib.import_module("lms.model.simulate")._tables(design, designs, options)
+    P, _, _ = importlib.import_module("lms.model.simulate")._tables(design, designs, options)
     free, rear, front = design.topology()
     inv_mass = 1.0 / np.array([[m.mass_kg for m in d.masses] for d in designs])[:, free]
     v0, e0, contact = (np.array([getattr(d, a) for d in designs], dtype=float)

@@ -36,16 +36,6 @@ from .model.options import BOTTOMING, STEP_RULES, TWO_WAY, UNLOADING, Options
 from .model.result import ZONE_NAMES, BatchResult, CrashResult
 from .model.simulate import simulate, simulate_batch
 from .model.tuning import Tuning, tune
-from .model import result as _result
-
-
-def _load_plots():
-    """Import the views that draw `CrashResult.plot`'s figures (they register themselves): the package
-    stands above the layers, the model below the views imports none of them."""
-    from lms.views import plots  # noqa: F401
-
-
-_result.load_plots = _load_plots
 
 # name -> module it lives in, imported on first use (scipy, matplotlib: not for `import lms`)
 _LAZY = {

@@ -38,8 +38,9 @@ def copy(tmp_path):
 
 
 PLANTED = {
-    # the model drawing its own figures: an upward import
-    "upward": ("lms/model/result.py", "from lms.views import plots", "The layers", "lms.model.result -> lms.views.plots"),
+    # the model reaching up into a view (beside CrashResult.plot's, the contract's one named exception)
+    "upward": ("lms/model/simulate.py", "from lms.views import plots", "The layers",
+               "lms.model.simulate -> lms.views.plots"),
     # the crash tests and the studies are siblings of one layer that know nothing of each other
     "sideways": ("lms/crashtests/rating.py", "from lms.studies import search", "The layers",
                  "lms.crashtests.rating -> lms.studies.search"),
@@ -95,14 +96,15 @@ def test_every_result_gives_its_table_by_one_name():
     from lms.crashtests.pulse import PulseMetrics
     from lms.model.result import BatchResult, CrashResult
     from lms.model.tuning import Tuning
+    from lms.studies.search import SearchResult
     from lms.studies.sensitivity import SobolResult
     from lms.studies.study import VariantStudy
     from lms.studies.sweep.evaluation import SweepResult
 
-    for kind in (CrashResult, BatchResult, FitResult, SweepResult, Tuning, PulseMetrics, VariantStudy, SobolResult,
-                 Resolved):
+    for kind in (CrashResult, BatchResult, FitResult, SweepResult, SearchResult, Tuning, PulseMetrics, VariantStudy,
+                 SobolResult, Resolved):
         assert callable(getattr(kind, "to_pandas", None)), f"{kind.__name__} has no to_pandas()"
-    for kind in (CrashResult, FitResult):
+    for kind in (CrashResult, FitResult, SearchResult):
         assert callable(getattr(kind, "summary", None)), f"{kind.__name__} has no summary()"
     for gone in ("to_frame", "frame", "summary_table"):
         for kind in (CrashResult, BatchResult, FitResult, SweepResult, Tuning, PulseMetrics):

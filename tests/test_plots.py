@@ -2,6 +2,7 @@
 import itertools
 
 import matplotlib.colors as mcolors
+import matplotlib.figure
 import numpy as np
 import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -218,14 +219,14 @@ def test_multi_panel_result_figures_draw_into_given_axes(results):
 
 
 def test_a_result_plots_each_kind_of_figure_by_name(results):
-    from lms.model.result import PLOT_KINDS
+    from lms.views.plots import PLOT_KINDS
 
     one = results["normal"]
     assert set(PLOT_KINDS) == {"displacements", "velocities", "body_acceleration", "strong_crush", "weak_crush",
                                "energy", "energy_split", "force_paths"}
     for kind in PLOT_KINDS:
         fig = one.plot(kind)
-        assert fig.axes and fig.savefig  # a matplotlib Figure of its own
+        assert isinstance(fig, matplotlib.figure.Figure) and fig.axes  # a figure of its own
     host, (ax,) = _host()
     assert one.plot("body_acceleration", ax=ax) is host and ax.get_lines()
     with pytest.raises(KeyError, match="plot kind 'crush'; known: displacements"):

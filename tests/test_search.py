@@ -128,3 +128,10 @@ def test_search_help_defines_the_objective(capsys):
         main(["search", "--help"])
     text = capsys.readouterr().out
     assert "J = peak / limit" in text and "--max-crush-ratio" in text and "constraints:" in text
+
+
+def test_a_search_result_gives_its_goals_and_its_row(found):
+    assert found.to_pandas() is found.goals
+    row = found.summary()
+    assert len(row) == 1 and row.loc[0, "objective"] == found.objective
+    assert row.loc[0, "feasible"] == found.feasible and row.loc[0, "generations"] == len(found.generations)

@@ -825,7 +825,9 @@ def compare(design, measured, options=None, *, weights=None, window_s=None, cfc=
 
         one = {f: np.array([[getattr(m, f) for m in design.members]], dtype=float) for f in MEMBER_FIELDS}
         plastic = None if bounds is None else list(bounds.p)
-        over, _, checks = range_violations(design, one, np.array([design.gamma]), options, speed_range_kmh,
+        # under the search's step rule (flag), so that J here is the J the search ranked
+        flagged = dataclasses.replace(options, step="flag")
+        over, _, checks = range_violations(design, one, np.array([design.gamma]), flagged, speed_range_kmh,
                                            plastic, max_crush_ratio, beyond_length_max)
         violations = np.hstack([violations, over])
     order = list(weights)

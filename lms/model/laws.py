@@ -33,9 +33,15 @@ inlined = njit(cache=True, error_model="numpy", inline="always")
 
 
 @jit
+def beyond_length(d, p):
+    """The `bottoming` line beyond the crushable length [N]: F_B + K_B (d - L) (F_B, K_B per option)."""
+    return p[FB] + p[KB] * (d - p[L])
+
+
+@jit
 def envelope(d, p):
     """Loading envelope F_env(d) of one member for d >= 0 [N]; 0 for d <= 0."""
-    a = p[FB] + p[KB] * (d - p[L])
+    a = beyond_length(d, p)
     a = p[FS] if d <= p[L] else a
     a = p[FP] + p[Z2S] * (d - p[DP]) if d <= p[DS] else a
     a = p[K] * d if d <= p[DP] else a
@@ -92,15 +98,15 @@ def paper_sign(d, rate, p, inv_vs):
     sign only Z2 and Z3 (eq. A3): no pull beyond L.
     """
     sign = min(1.0, max(-1.0, rate * inv_vs)) * envelope(d, p)
-    sign = max(0.0, p[FB] + p[KB] * (d - p[L])) if d > p[L] else sign
+    sign = max(0.0, beyond_length(d, p)) if d > p[L] else sign
     sign = p[K] * d if d <= p[DP] else sign
     return 0.0 if d <= 0.0 else sign
 
 
 @jit
 def stack(d, p):
-    """`bottoming` stack beyond L [N]: the solid stack F_B + K_B (d - L), elastic both ways."""
-    return p[FB] + p[KB] * (d - p[L])
+    """`bottoming` stack beyond L [N]: the solid stack, `beyond_length` loaded and unloaded alike."""
+    return beyond_length(d, p)
 
 
 @inlined

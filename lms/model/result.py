@@ -270,12 +270,12 @@ class CrashResult:
                              self.contact_loss_j)
 
     def plot(self, kind, ax=None):
-        """One of the paper's figures of this crash (`PLOT_KINDS`), drawn by `lms.views.plots`.
+        """One of the paper's figures of this crash, drawn by `lms.views.plots` (its `PLOT_KINDS`).
 
         Parameters
         ----------
         kind : str
-            A key of `PLOT_KINDS`: ``"displacements"`` (Figure 3), ``"velocities"`` (4),
+            A key of `lms.views.plots.PLOT_KINDS`: ``"displacements"`` (Figure 3), ``"velocities"`` (4),
             ``"body_acceleration"``, ``"strong_crush"`` (5), ``"weak_crush"`` (6), ``"energy"``
             (7), ``"energy_split"`` (Table 1 as bars) or ``"force_paths"`` (2b); the functions of
             the same names in `lms.views.plots`.
@@ -286,7 +286,11 @@ class CrashResult:
         -------
         matplotlib.figure.Figure
         """
-        return plot_result(self, kind, ax)
+        # the model's one import of a view, named in the layers contract (pyproject.toml): a result
+        # draws itself by asking the views, which the model never imports otherwise
+        from lms.views import plots
+
+        return plots.plot(self, kind, ax)
 
     @cached_property
     def members(self):
@@ -373,23 +377,6 @@ class BatchResult:
         values = self.accelerations[mass]
         return pd.DataFrame(values.T, index=pd.Index(self.t_s, name="t_s"),
                             columns=pd.RangeIndex(values.shape[0], name="design"))
-
-
-# The figures of `CrashResult.plot`, ``{kind: draw(result, ax) -> matplotlib.figure.Figure}``: the
-# model imports no view (the layers contract in pyproject.toml), so `lms.views.plots` registers its
-# figures here when it is imported, and the package `lms`, which stands above the layers, sets
-# `load_plots` to import it on the first plot.
-PLOT_KINDS = {}
-load_plots = None
-
-
-def plot_result(result, kind, ax=None):
-    """`CrashResult.plot`: `kind` looked up in `PLOT_KINDS`, the views loaded first if need be."""
-    if not PLOT_KINDS and load_plots is not None:
-        load_plots()
-    if kind not in PLOT_KINDS:
-        raise KeyError(f"plot kind {kind!r}; known: {', '.join(PLOT_KINDS) or 'none (lms.views.plots not loaded)'}")
-    return PLOT_KINDS[kind](result, ax)
 
 
 def summary_frame(design, out, lengths, e0, failure=None):

@@ -19,7 +19,7 @@ import numpy as np
 
 from . import design as _design
 from . import layout
-from .tuning import steady_force, tune
+from .tuning import peak_force_and_stiffness, steady_force, tune
 
 # Steps per radian of the fastest solid-stack oscillation that `lms.model.simulate.check_step` asks
 # for. A stack rings at several hundred Hz and the phase at which it lets go decides the late
@@ -195,8 +195,7 @@ def tuned(batch, rows):
     for v, same in zip(values, groups):
         fs[same] = steady_force(m["energy_index"][same], m["crush_length_m"][same], m["p"][same], m["q"][same],
                                 m["s"][same], total[same], float(v), gamma[same])
-    fp = m["s"] * fs
-    k = fp / (m["p"] * m["crush_length_m"])
+    fp, k = peak_force_and_stiffness(fs, m["p"], m["s"], m["crush_length_m"])
     return fs, fp, k
 
 

@@ -79,6 +79,12 @@ def steady_force(energy_index, crush_length_m, p, q, s, total_mass_kg, v0_mps, g
     return gamma * np.asarray(energy_index) * total_mass_kg * v0_mps**2 / (np.asarray(crush_length_m) * shape)
 
 
+def peak_force_and_stiffness(steady_force_n, p, s, crush_length_m):
+    """F_p = s F_s and k = F_p / (p L) of eq. 22 [N], [N/m] (floats or arrays alike)."""
+    peak = s * steady_force_n
+    return peak, peak / (p * crush_length_m)
+
+
 def tune(design):
     """Tune every member of a `Design` (eqs. 21-22).
 
@@ -91,7 +97,6 @@ def tune(design):
                                     dtype=float).reshape(-1, 5).T
     total = design.total_mass_kg
     fs = steady_force(lam, length, p, q, s, total, design.v0_mps, design.gamma)
-    fp = s * fs
-    k = fp / (p * length)
+    fp, k = peak_force_and_stiffness(fs, p, s, length)
     capacity = lam * 0.5 * design.gamma * total * design.v0_mps**2
     return Tuning(design.member_ids, fs, fp, k, capacity)

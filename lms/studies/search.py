@@ -79,6 +79,16 @@ class SearchResult:
         """True if the best design meets every constraint and goal."""
         return bool(self.goals["met"].all())
 
+    def to_pandas(self):
+        """Every constraint and goal of the best design, re-measured (`goals`)."""
+        return self.goals
+
+    def summary(self):
+        """One row: ``objective``, ``start_objective``, ``feasible``, ``evaluations``, ``generations``."""
+        return pd.DataFrame([{"objective": self.objective, "start_objective": self.start_objective,
+                              "feasible": self.feasible, "evaluations": self.evaluations,
+                              "generations": len(self.generations)}])
+
     @property
     def satisfied(self):
         """``{"<quantity> <sense> <limit>": met}`` for every row of `goals`."""

@@ -16,7 +16,6 @@ from matplotlib.patches import Patch, Rectangle
 
 from lms.model import layout
 from . import palette
-from lms.model import result as result_module
 from lms.model.result import ZONE_NAMES
 from lms.model.tables import member_table
 
@@ -359,10 +358,21 @@ def energy_table(result):
                                  "difference": "absorbed − λ [%]"})
 
 
-# The figures of one result, as `lms.CrashResult.plot` draws them (registered there: the model
-# imports no view).
-result_module.PLOT_KINDS.update({f.__name__: f for f in (displacements, velocities, body_acceleration, strong_crush,
-                                                         weak_crush, energy, energy_split, force_paths)})
+# The figures of one result, by the name `lms.CrashResult.plot` takes.
+PLOT_KINDS = {f.__name__: f for f in (displacements, velocities, body_acceleration, strong_crush, weak_crush, energy,
+                                      energy_split, force_paths)}
+
+
+def plot(result, kind, ax=None):
+    """One of `PLOT_KINDS` drawn for `result` (`lms.CrashResult.plot`); `ax` as that figure takes it.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    if kind not in PLOT_KINDS:
+        raise KeyError(f"plot kind {kind!r}; known: {', '.join(PLOT_KINDS)}")
+    return PLOT_KINDS[kind](result, ax)
 
 FIGURES = {
     "displacement": displacements,
