@@ -29,8 +29,9 @@ bear on a solid stack or move a clipped mount along a bound. A member's paramete
 tuple of floats (`params`), its state as plain numbers: no array views in the hot loop.
 
 Everything here works on plain arrays built by `lms.model.simulate`; the numba functions are plain
-``njit(cache=True, error_model="numpy")``, compiled on first use and cached on disk; LLVM decides
-what it inlines.
+``njit(cache=True, error_model="numpy")`` (`lms.model.laws.jit`), compiled on first use and cached
+on disk; the few on a step's path are inlined by numba (`lms.model.laws.inlined`, measured there)
+and LLVM decides the rest.
 """
 from __future__ import annotations
 

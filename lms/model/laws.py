@@ -25,10 +25,12 @@ from .layout import DP, DS, L, FP, FS, K, FB, KB, KUB, STACK, Z2S, KS, YB, ELAST
 jit = njit(cache=True, error_model="numpy")
 # numba's own inlining (its IR copied into the caller's before typing), for the few functions on a
 # step's path that LLVM, left to decide, keeps as calls: a call boundary passing the parameter tuple
-# costs more than the law, and a law left a call keeps the batch's lane loop from vectorising. Measured
-# with and without it in one process (`benchmarks/kernel_ab.py --no-inline-a`, `lanes_ab.py
-# --no-inline-a`): see the ratios in the commit that added it; without it run_single ran 2.6x slower
-# a step (288.8 against 112.0 ns of the kernel before lms.model.laws, which is at 101-110 ns with it).
+# costs more than the law, and a law left a call keeps the batch's lane loop from vectorising.
+# Measured in one process against the same sources without it, this machine (AMD EPYC, AVX2, 2 cores),
+# outputs equal bit for bit: run_single 280.4 against 114.0 ns a step (2.46x, elastic unloading) and
+# 327.8 against 115.2 (2.84x, paper-sign), `benchmarks/kernel_ab.py --no-inline-a`; a batch 48.8
+# against 35.6 ns a design-step (1.37x), `benchmarks/lanes_ab.py --no-inline-a` (records in
+# benchmarks/runs/*-no-inline-*.json).
 inlined = njit(cache=True, error_model="numpy", inline="always")
 
 
