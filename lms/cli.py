@@ -45,7 +45,7 @@ FIT_OBJECTIVE = """objective J (lower is better), over the window of evaluation 
         (body: mean of the rear-seat crossmembers X, or the --pulse file; engine: top of engine X)
   e_rebound = |rebound_sim - rebound_meas| / V0 (body pulse; delta-V = V0 + rebound, reported)
   e_crush = |C_sim - C_meas| / C_meas, C the body's largest displacement (dynamic crush)
-  --objective whole (default): J = (1.0 e_body + 0.25 e_engine + 1.0 e_crush + 1.0 e_rebound)
+  --objective whole (default): J = (1.0 e_body + 0.5 e_engine + 1.0 e_crush + 1.0 e_rebound)
         / (sum of the weights of the terms the test measures)
   the residual crush is a target, not a term: the test's (average of the EV5's damage profile
         DPD1-6) against the model's permanent set (clearances plus each member's set at release

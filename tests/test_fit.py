@@ -380,7 +380,7 @@ def test_limitations_are_drawn_from_the_numbers(fitted):
     # members ranked by the energy they give back, then every member's share of E0 absorbed
     members = summary["parameters"]["members"]
     first = max(members, key=lambda m: members[m]["returned_energy_fraction"])
-    assert (f"Energy returned (every decrease of a member's work during the crash, share of E0): {first} "
+    assert (f"Energy returned (a member's largest work less its last, share of E0): {first} "
             f"{100 * members[first]['returned_energy_fraction']:.1f} %") in said
     assert "offset or oblique loading" in said and "strain-rate effects" in said and "the occupant" in said
     body = fitted.ratings["body"]

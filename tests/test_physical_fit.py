@@ -14,6 +14,7 @@ import pytest
 
 import lms
 from lms.crashtests import bounds, fit, predict
+from lms.model import constraints
 from lms import cli
 from lms.crashtests.read import NHTSA_10146, NHTSA_2320, read_nhtsa, read_pulse
 from lms.model.dataset import ProblemsError
@@ -250,12 +251,12 @@ def test_range_violations_by_hand(camry_reference):
     assert ratio < 0.95 and over[0, plastic.index("radiator")] == pytest.approx((0.95 - ratio) / 0.95, rel=1e-12)
     row = dict((ch[0], ch) for ch in checks)["crush_ratio_at_30_kmh_radiator"]
     assert row[1:] == (pytest.approx(ratio, rel=1e-12), 0.95, ">=")
-    # planted: at 150 km/h the members pass their lengths, as lms.studies.search.member_violations says
+    # planted: at 150 km/h the members pass their lengths, as lms.model.constraints.member_violations says
     over, _, _ = fit.range_violations(design, one, np.array([design.gamma]), c.options, (30.0, 150.0), plastic)
     v150 = 150.0 / 3.6
     summary = simulate_batch_fields(dataclasses.replace(design, v0_mps=v150), one,
                                     np.array([design.gamma * (design.v0_mps / v150) ** 2]), (), c.options).to_pandas()
-    top = lms.studies.search.member_violations(summary, design.member_ids, 1.0, 0.01)
+    top = constraints.member_violations(summary, design.member_ids, 1.0, 0.01)
     assert top.sum() > 0 and over[0, len(plastic):].tolist() == top[0].tolist()
 
 
@@ -274,15 +275,22 @@ def test_skipping_the_range_runs_of_losing_trials_leaves_the_search_as_it_was(mo
     assert found[True].search_objective == pytest.approx(found[True].comparison.objective, rel=1e-9)
 
 
-def test_energy_returned_counts_every_swing(paper):
+def test_energy_returned_is_taken_net_not_swing_by_swing():
+    # by hand: a member's work rising to 1 J, falling to 0.5, rising to 0.8 and ending at 0.6 gave back
+    # 0.4 J for good (1 - 0.6), not the 0.7 J of its two decreases (the second swing handed back again)
+    from types import SimpleNamespace
+
+    history = pd.DataFrame({"t_s": [0.0, 1.0, 2.0, 3.0, 4.0], "work_mount_J": [0.0, 1.0, 0.5, 0.8, 0.6]})
+    result = SimpleNamespace(to_pandas=lambda: history, design=SimpleNamespace(member_ids=("mount",)), e0_j=2.0)
+    assert fit.energy_returned(result)["mount"] == pytest.approx(0.2, abs=1e-15)
+
+
+def test_a_swinging_mount_returns_less_than_its_swings_add_up_to(paper):
     result = lms.simulate(paper, lms.Options(unloading="elastic"))
     returned = fit.energy_returned(result)
-    for m in paper.member_ids:
-        work = result.to_pandas()[f"work_{m}_J"].to_numpy()
-        assert returned[m] >= (work.max() - work[-1]) / result.e0_j - 1e-15
-    # a mount that swings gives back more than its largest work less its last
     mount = result.to_pandas()["work_transmission_mount_J"].to_numpy()
-    assert returned["transmission_mount"] > (mount.max() - mount[-1]) / result.e0_j
+    swings = np.maximum(0.0, -np.diff(mount)).sum() / result.e0_j
+    assert 0.0 <= returned["transmission_mount"] < swings
 
 
 def test_prediction_steps_by_hand():
@@ -454,14 +462,12 @@ def test_the_camry_meets_its_targets_but_the_residual_crush(camry_reference):
     assert c.terms.loc["residual_crush", "simulated"] == fit.permanent_set(c.result)[0]
 
 
-@pytest.mark.xfail(strict=True, reason="the model's permanent set (0.725 m: a crush member springs back F/k <= pL "
+@pytest.mark.xfail(strict=True, reason="the model's permanent set (0.724 m: a crush member springs back F/k <= pL "
                                        "at one slope) is 59 % above the test's average DPD, 0.456 m")
 def test_the_camry_residual_crush_within_15_percent(camry_reference):
     assert _met(camry_reference[0])["residual crush within 15 %"]
 
 
-@pytest.mark.xfail(strict=True, reason="the engine pulse rates 0.606, under the 0.62 of the pulse-only fit: the "
-                                       "whole-crash objective weighs it 0.25 against crush and rebound")
 def test_the_camry_engine_pulse_rates_above_the_pulse_only_fit(camry_reference):
     assert camry_reference[0].ratings["engine"].overall > 0.62
 
@@ -497,8 +503,6 @@ def test_predictions_of_the_reference_neon_are_smooth_by_the_issues_criterion(ne
     assert steps["smooth"], steps
 
 
-@pytest.mark.xfail(strict=True, reason="the Camry's restitution rises by 0.044 from 31 to 37 km/h (0.02 allowed): "
-                                       "the undamped engine, subframe and body trade momentum as they release")
 def test_predictions_of_the_reference_camry_are_smooth_by_the_issues_criterion(reference_predictions):
     assert predict.prediction_steps(reference_predictions)["smooth"]
 

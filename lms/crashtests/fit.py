@@ -70,9 +70,13 @@ CHANNELS = {"body": ("LEFT REAR SEAT CROSSMEMBER X", "RIGHT REAR SEAT CROSSMEMBE
 # search, the body's displacement where it reaches its rebound speed, is not a permanent set (in free
 # flight after the car left the barrier it falls where the window ends), and the model's permanent
 # set (`permanent_set`, one elastic slope under p <= 0.2) cannot spring back what a real front end
-# does, so a term would trade the rebound for it. "pulses": the fit before issue 20, pulses alone.
+# does, so a term would trade the rebound for it. The engine weighs half the body: at 0.25 the
+# reference fit of test 10146 rated its engine pulse 0.606 (under the 0.62 of the pulse-only fit);
+# at 0.5 body 0.806, engine 0.697, rebound 3.01 m/s (2.61 measured) and its predictions smooth; at
+# 0.75 body 0.811, engine 0.744, rebound 2.69, but its restitution rose 0.022 over 30-70 km/h (0.02
+# allowed). "pulses": the fit before issue 20, pulses alone.
 OBJECTIVES = {
-    "whole": {"body": 1.0, "engine": 0.25, "dynamic_crush": 1.0, "rebound": 1.0},
+    "whole": {"body": 1.0, "engine": 0.5, "dynamic_crush": 1.0, "rebound": 1.0},
     "pulses": {"body": 0.8, "engine": 0.2},
 }
 WEIGHTS = OBJECTIVES["pulses"]
@@ -358,11 +362,13 @@ class FitResult:
 
 
 def energy_returned(result):
-    """Per member, the share of E0 it gave back: the sum of every decrease of its work during the crash.
+    """Per member, the share of E0 it gave back for good: its largest work less its work at the end.
 
-    A member that stores energy elastically and releases it (springing back, or a mount swinging, as
-    often as it does) returns it to the masses as rebound or vibration; a member that crushes
-    plastically keeps it. On the history's samples (every ``record_every``-th step).
+    A member that stores energy elastically and releases it (springing back) returns it to the masses as
+    rebound; a member that crushes plastically keeps it. A mount that swings hands the same energy back
+    and forth: counting every decrease of its work would count each swing again, so what it returned is
+    taken net, from its largest work to its last (on the history's samples, every ``record_every``-th
+    step; a member still swinging at the end is read where the window ends).
 
     Parameters
     ----------
@@ -377,7 +383,7 @@ def energy_returned(result):
     out = {}
     for m in result.design.member_ids:
         work = h[f"work_{m}_J"].to_numpy()
-        out[m] = float(np.maximum(0.0, -np.diff(work)).sum() / result.e0_j)  # every stretch it gave back
+        out[m] = float(max(0.0, work.max() - work[-1]) / result.e0_j)
     return pd.Series(out, name="returned_energy_fraction")
 
 
@@ -1320,7 +1326,7 @@ def limitations(summary):
         out.append(said + (" For comparison: " + "; ".join(extra) + "." if extra else ""))
     members = summary["parameters"]["members"]
     ranked = sorted(members.items(), key=lambda kv: -kv[1].get("returned_energy_fraction", 0.0))
-    out.append("Energy returned (every decrease of a member's work during the crash, share of E0): "
+    out.append("Energy returned (a member's largest work less its last, share of E0): "
                + ", ".join(f"{m} {100 * v.get('returned_energy_fraction', 0.0):.1f} %" for m, v in ranked[:4])
                + "; absorbed: " + ", ".join(f"{m} {100 * v['energy_fraction']:.1f} %" for m, v in
                                            sorted(members.items(), key=lambda kv: -kv[1]["energy_fraction"])) + ".")
