@@ -74,7 +74,10 @@ SOURCE_MUTANTS = {
     "stack_energy_without_its_steady_force": (
         "lms/model/kernel.py", "    beyond = p[FB] * (e_new - e_old) + 0.5 * p[KB] * (e_new * e_new - e_old * e_old)",
         "    beyond = 0.5 * p[KB] * (e_new * e_new - e_old * e_old)"),
+    # the bottoming line, written once for the envelope, paper-sign and the stack: F_S instead of F_B
+    "bottoming_line_from_the_steady_force": (
+        "lms/model/laws.py", "    return p[FB] + p[KB] * (d - p[L])", "    return p[FS] + p[KB] * (d - p[L])"),
     "paper_sign_pulls_beyond_L": (
-        "lms/model/laws.py", "    sign = max(0.0, p[FB] + p[KB] * (d - p[L])) if d > p[L] else sign",
-        "    sign = min(1.0, max(-1.0, rate * inv_vs)) * (p[FB] + p[KB] * (d - p[L])) if d > p[L] else sign"),
+        "lms/model/laws.py", "    sign = max(0.0, beyond_length(d, p)) if d > p[L] else sign",
+        "    sign = min(1.0, max(-1.0, rate * inv_vs)) * beyond_length(d, p) if d > p[L] else sign"),
 }
