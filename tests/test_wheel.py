@@ -84,3 +84,18 @@ def test_the_readmes_python_quick_start_runs_from_the_wheel(installed):
     assert done.returncode == 0, done.stderr[-3000:]
     peak, share = (float(v) for v in done.stdout.splitlines()[0].split())
     assert 20.0 < peak < 40.0 and 0.0 < share < 1.0
+
+
+def test_the_wheel_holds_every_module_of_the_package(installed):
+    # each subpackage listed in pyproject.toml's packages (setuptools installs no folder it is not told of)
+    python, env_dir, _ = installed
+    code = ("import importlib, json, pkgutil, lms; names = sorted(m.name for m in pkgutil.walk_packages(lms.__path__, "
+            "'lms.') if not m.name.startswith('lms.data')); [importlib.import_module(n) for n in names]; "
+            "print(json.dumps(names))")
+    done = _run(installed, python, "-c", code)
+    assert done.returncode == 0, done.stderr[-3000:]
+    checkout = sorted("lms." + ".".join(p.relative_to(ROOT / "lms").with_suffix("").parts).removesuffix(".__init__")
+                      for p in (ROOT / "lms").rglob("*.py")
+                      if p.relative_to(ROOT / "lms").parts[0] != "data" and p.parent != ROOT / "lms" / "data")
+    checkout = sorted(n.removesuffix(".__init__") for n in checkout if n != "lms.__init__")
+    assert json.loads(done.stdout) == checkout
