@@ -23,7 +23,7 @@ from lms.model import design as _design
 from . import jsonout
 from lms.model.dataset import COLUMNS, PAPER_DATASET, ProblemsError, load_dataset
 from .files import output_problem, write_atomic
-from lms.model.options import BOTTOMING, MAX_STEPS, TWO_WAY, UNLOADING, Options, steps_problem
+from lms.model.options import BOTTOMING, MAX_STEPS, STEP_RULES, TWO_WAY, UNLOADING, Options, steps_problem
 
 
 SEARCH_OBJECTIVE = """objective J (lower is better), in three tiers:
@@ -246,6 +246,9 @@ def build_parser():
     run.add_argument("--dt", default=None, metavar="S",
                      help=f"integration step [s], refused if an explicit law needs a finer one (default: the "
                           f"largest step the laws allow, at most {defaults.dt_s:g}: Options(step='finest'))")
+    run.add_argument("--step", default=None, metavar=_choices(STEP_RULES),
+                     help="finest: the largest step the laws allow, at most --dt; flag: --dt or a refusal "
+                          "(default: finest without --dt, flag with it; lms.Options.step)")
     run.add_argument("--record-every", default=defaults.record_every, metavar="N",
                      help="keep every n-th step in the history")
     run.add_argument("--history", metavar="FILE.csv", help="write the time history as CSV")
@@ -438,19 +441,23 @@ def _run(args):
     _choice(args)
     _numbers(args, RUN_NUMBERS)
     _outputs([("--history", args.history, False), ("--rerun", args.rerun, False)])
+    if args.step is not None and args.step not in STEP_RULES:
+        raise CliError(f"--step = {args.step}: expected one of {', '.join(STEP_RULES)}")
+    step = args.step or ("finest" if args.dt is None else "flag")
     dt = Options().dt_s if args.dt is None else args.dt
     if args.t_end < dt:
         raise CliError(f"--t-end = {args.t_end:g}: expected at least one step of --dt = {dt:g} s")
-    # the one step policy (Options.step): no --dt, the largest step the laws allow; --dt, that step or a refusal
+    # the one step policy (Options.step): by default, no --dt, the largest step the laws allow; --dt, that step
+    # or a refusal
     options = Options(
         unloading=args.unloading, bottoming=args.bottoming, two_way=args.two_way, stiff_factor=args.stiff_factor,
         stack_stiffness_npm=args.stack_stiffness, sign_velocity_mps=args.sign_velocity, dt_s=dt,
-        t_end_s=args.t_end, record_every=args.record_every, step="finest" if args.dt is None else "flag",
+        t_end_s=args.t_end, record_every=args.record_every, step=step,
     )
     dataset = load_dataset(args.dataset)
     design = dataset.design(_mode(dataset, args.mode, args.dataset), gamma=args.gamma, v0_mps=args.v0)
     given = [flag for flag, value in (("--gamma", args.gamma), ("--v0", args.v0)) if value is not None]
-    if args.dt is None:  # no step asked for: the largest the laws allow, the history as finely sampled
+    if step == "finest":  # the largest step the laws allow, at most dt, the history as finely sampled
         from lms.model.simulate import resolve_step
 
         options = resolve_step(design, options)

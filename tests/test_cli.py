@@ -149,6 +149,8 @@ def test_bad_encoding_exits_2_naming_the_file(dataset_copy, capsys):
         (["--t-end", "1e-6"], "--t-end = 1e-06: expected at least one step of --dt = 1e-05 s"),
         (["--t-end", "1e6"], "expected at most 100,000,000 steps"),
         (["--unloading", "paper-sign", "--dt", "1e-3"], "--dt = 0.001: expected at most"),
+        (["--unloading", "paper-sign", "--dt", "1e-3", "--step", "flag"], "--dt = 0.001: expected at most"),
+        (["--step", "coarsest"], "--step = coarsest: expected one of finest, flag"),
     ],
 )
 def test_bad_option_is_named_by_its_flag(capsys, args, text):
@@ -365,3 +367,13 @@ def test_a_step_too_fine_for_an_explicit_law_blames_its_option(dataset, capsys, 
     out, err = capsys.readouterr()
     assert out == "" and err.count("\n") == 1 and f"({law} sets it: {remedy}" in err
     assert "masses.csv" not in err
+
+
+def test_run_takes_the_step_rule_of_the_api(capsys):
+    # --step finest with --dt: the largest step the laws allow, at most --dt (lms.Options(step="finest"))
+    argv = ["run", "--mode", "normal", "--unloading", "paper-sign", "--t-end", "0.01", "--json"]
+    assert main([*argv, "--dt", "1e-3", "--step", "finest"]) == 0
+    finest = json.loads(capsys.readouterr().out)
+    assert finest["options"]["step"] == "finest" and finest["options"]["dt_s"] < 1e-3
+    assert main(argv) == 0  # no --dt: finest from the default step (1e-5 s), which the law allows here
+    assert json.loads(capsys.readouterr().out)["options"]["dt_s"] == min(1e-5, finest["options"]["dt_s"])

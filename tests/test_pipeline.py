@@ -176,7 +176,7 @@ def test_summaries_rebuild_to_the_manifest_checksums(two_runs, capsys, mode):
     manifest = json.loads((out / "manifest.json").read_text())
     # rebuilt independently of the pipeline: the command line, with the options of the build
     assert cli_main(["run", "--mode", mode, "--t-end", repr(options.t_end_s), "--dt", repr(options.dt_s),
-                     "--unloading", options.unloading, "--bottoming", options.bottoming,
+                     "--step", options.step, "--unloading", options.unloading, "--bottoming", options.bottoming,
                      "--two-way", options.two_way, "--json"]) == 0
     rebuilt = capsys.readouterr().out.encode()
     assert hashlib.sha256(rebuilt).hexdigest() == manifest["outputs"][f"summaries/study-{mode}.json"]

@@ -82,8 +82,14 @@ def test_the_readmes_python_quick_start_runs_from_the_wheel(installed):
     snippet = section[section.index("```python\n") + len("```python\n"):section.index("```\n", section.index("```python"))]
     done = _run(installed, python, "-c", "import matplotlib\nmatplotlib.use('Agg')\n" + snippet)
     assert done.returncode == 0, done.stderr[-3000:]
-    peak, share = (float(v) for v in done.stdout.splitlines()[0].split())
-    assert 20.0 < peak < 40.0 and 0.0 < share < 1.0
+    # the one-row summary, printed transposed (a row per column), then the batch's peaks and shares
+    import re
+
+    peak = re.search(r"^peak_body_decel_g\s+(\S+)$", done.stdout, flags=re.M)
+    shares = re.search(r"^0\s+(\S+)\s+(\S+)$", done.stdout, flags=re.M)
+    assert peak and shares, done.stdout[:3000]
+    assert 20.0 < float(peak.group(1)) < 40.0 and float(shares.group(1)) == float(peak.group(1))
+    assert 0.0 < float(shares.group(2)) < 1.0
 
 
 def test_the_wheel_holds_every_module_of_the_package(installed):
