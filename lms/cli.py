@@ -244,8 +244,8 @@ def build_parser():
     run.add_argument("--v0", default=None, metavar="V0", help="impact speed [m/s] (default: the dataset's)")
     run.add_argument("--t-end", default=defaults.t_end_s, metavar="S", help="crash duration [s]")
     run.add_argument("--dt", default=None, metavar="S",
-                     help=f"integration step [s], refused if an explicit law needs a finer one (default: the "
-                          f"largest step the laws allow, at most {defaults.dt_s:g}: Options(step='finest'))")
+                     help=f"integration step [s], refused if an explicit law needs a finer one, unless --step finest "
+                          f"(default: the largest step the laws allow, at most {defaults.dt_s:g}: Options(step='finest'))")
     run.add_argument("--step", default=None, metavar=_choices(STEP_RULES),
                      help="finest: the largest step the laws allow, at most --dt; flag: --dt or a refusal "
                           "(default: finest without --dt, flag with it; lms.Options.step)")

@@ -109,3 +109,20 @@ def test_every_result_gives_its_table_by_one_name():
     for gone in ("to_frame", "frame", "summary_table"):
         for kind in (CrashResult, BatchResult, FitResult, SweepResult, Tuning, PulseMetrics):
             assert not hasattr(kind, gone), f"{kind.__name__}.{gone} is a second name for a table"
+
+
+def test_the_models_one_import_of_a_view_stays_inside_crashresult_plot():
+    # the layers contract ignores lms.model.result -> lms.views.plots: it must be the lazy import of the
+    # one method that draws, not an import of the module at load time
+    import ast
+
+    tree = ast.parse((ROOT / "lms" / "model" / "result.py").read_text(encoding="utf-8"))
+    inside = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ClassDef) and node.name == "CrashResult":
+            plot = next(f for f in node.body if isinstance(f, ast.FunctionDef) and f.name == "plot")
+            inside = {id(n) for n in ast.walk(plot)}
+    views = [n for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and (n.module or "").startswith("lms.views")]
+    views += [n for n in ast.walk(tree) if isinstance(n, ast.Import) and any(a.name.startswith("lms.views")
+                                                                            for a in n.names)]
+    assert views and all(id(n) in inside for n in views), [ast.dump(n) for n in views]

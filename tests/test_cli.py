@@ -280,8 +280,8 @@ def test_help_shows_defaults(capsys):
     with pytest.raises(SystemExit):
         main(["run", "--help"])
     text = " ".join(capsys.readouterr().out.split())
-    assert ("integration step [s], refused if an explicit law needs a finer one (default: the largest step the laws "
-            "allow, at most 1e-05: Options(step='finest'))") in text
+    assert ("integration step [s], refused if an explicit law needs a finer one, unless --step finest (default: the "
+            "largest step the laws allow, at most 1e-05: Options(step='finest'))") in text
     assert "crash duration [s] (default: 0.15)" in text
     assert "law beyond the crush length L (default: elastic)" in text and "(default: None)" not in text
 

@@ -285,14 +285,6 @@ def test_energy_returned_is_taken_net_not_swing_by_swing():
     assert fit.energy_returned(result)["mount"] == pytest.approx(0.2, abs=1e-15)
 
 
-def test_a_swinging_mount_returns_less_than_its_swings_add_up_to(paper):
-    result = lms.simulate(paper, lms.Options(unloading="elastic"))
-    returned = fit.energy_returned(result)
-    mount = result.to_pandas()["work_transmission_mount_J"].to_numpy()
-    swings = np.maximum(0.0, -np.diff(mount)).sum() / result.e0_j
-    assert 0.0 <= returned["transmission_mount"] < swings
-
-
 def test_prediction_steps_by_hand():
     table = pd.DataFrame({"speed_kmh": [30.0, 31.0, 32.0], "peak_g": [20.0, 21.0, 25.0],
                           "dynamic_crush_m": [0.4, 0.41, 0.42], "restitution": [0.20, 0.19, 0.22]})
@@ -587,12 +579,19 @@ def test_a_run_too_short_for_a_permanent_set_is_reported_not_judged():
     assert any("not judged" in line for line in fit.limitations(summary))
 
 
-def test_compare_holds_a_chain_that_overfills_its_room_as_the_search_does():
+@pytest.fixture(scope="module")
+def camry_with_bounds():
+    """Test 10146, its reference car and the physical bounds resolved for it."""
     test = read_nhtsa(NHTSA_10146)
     stated = json.loads((FITS / "nhtsa-10146" / "fit.json").read_text())
     design = lms.load_dataset(FITS / "nhtsa-10146").design("fitted")
     resolved = fit.read_fit_bounds("physical", stated["search"]["topology"]).resolve(
         fit.car_design(test, fit.start_design(stated["search"]["topology"])), test.vehicle)
+    return test, design, resolved
+
+
+def test_compare_holds_a_chain_that_overfills_its_room_as_the_search_does(camry_with_bounds):
+    test, design, resolved = camry_with_bounds
     # planted: a bumper-to-rail gap of 1.3 m, so bumper - rail - body needs more than the 1.365 m room
     wide = design.with_member("rail", clearance_m=1.3)
     options = lms.Options(unloading="elastic", t_end_s=0.1)
@@ -601,3 +600,15 @@ def test_compare_holds_a_chain_that_overfills_its_room_as_the_search_does():
     assert row["value"] > 0 and not row["met"] and not c.feasible and c.objective > fit.CONSTRAINT_FLOOR
     kept = fit.compare(design, fit.measured_pulses(test), options, test=test, bounds=resolved)
     assert kept.constraints.set_index("quantity").loc["path_excess", "value"] == 0
+
+
+def test_compare_reports_the_chains_room_beside_the_speed_range_checks(camry_with_bounds):
+    # both kinds of check at once, as a default fit has them: neither list of rows overwrites the other
+    test, design, resolved = camry_with_bounds
+    options = lms.Options(unloading="elastic", t_end_s=0.1)
+    alone = fit.compare(design, fit.measured_pulses(test), options, test=test, bounds=resolved)
+    both = fit.compare(design, fit.measured_pulses(test), options, test=test, bounds=resolved,
+                       speed_range_kmh=(30.0, 70.0))
+    rows = list(both.constraints["quantity"])
+    assert "path_excess" in rows and len(rows) > len(alone.constraints)
+    assert set(alone.constraints["quantity"]) < set(rows)

@@ -32,6 +32,7 @@ def test_the_first_block_prints_the_paper_cars_summary(tmp_path):
     path = os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])
     done = subprocess.run([sys.executable, "-c", BLOCKS[0]], cwd=tmp_path, capture_output=True, text=True,
                           timeout=600, env={**os.environ, "MPLBACKEND": "Agg", "PYTHONPATH": path})
+    assert done.returncode == 0, done.stderr[-3000:]
     peak = re.search(r"^peak_body_decel_g\s+(\S+)$", done.stdout, flags=re.M)
     assert peak, done.stdout[:3000]
     expected = lms.simulate(lms.load_dataset().design("normal")).peak_body_decel_g

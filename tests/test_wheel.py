@@ -6,6 +6,7 @@ distributions either way) but its own copy of lms, which the test checks it impo
 """
 import json
 import os
+import shutil
 import subprocess
 import sys
 import venv
@@ -21,7 +22,13 @@ pytestmark = pytest.mark.slow
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory):
     base = tmp_path_factory.mktemp("wheel")
-    built = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-w", str(base / "dist"), str(ROOT)],
+    # built from a copy without build products: setuptools builds in the source folder, and a stale build/
+    # there (left by an earlier build of other sources) would be packed into the wheel
+    source = base / "source"
+    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(
+        ".git", "build", "dist", "results", ".results*", "_build", "_generated", "__pycache__", "*.egg-info",
+        ".pytest_cache", ".hypothesis", ".grimp_cache", ".import_linter_cache"))
+    built = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-w", str(base / "dist"), str(source)],
                            capture_output=True, text=True, timeout=600)
     assert built.returncode == 0, built.stderr[-3000:]
     wheel = next((base / "dist").glob("lms-*.whl"))

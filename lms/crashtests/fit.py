@@ -25,9 +25,9 @@ differential evolution, so that the simulated pulses match the measured ones:
       J   = Σ w_c e_c / Σ w_c,  w_body = 0.8, w_engine = 0.2      every member inside itself
       J   = CONSTRAINT_FLOOR + PENALTY Σ v_i + Σ w_c e_c / Σ w_c   a member breaks its limits
 
-  The constraints v_i are those of `lms.studies.search` (`lms.studies.search.member_violations`): every
+  The constraints v_i are those of `lms.model.constraints` (`lms.model.constraints.member_violations`): every
   member's |δ|max / L <= 1 and the work done beyond the crush lengths <= 1 % of E0, each
-  violation past its limit over the limit, capped at `lms.studies.search.CAP`. CONSTRAINT_FLOOR lies
+  violation past its limit over the limit, capped at `lms.model.constraints.CAP`. CONSTRAINT_FLOOR lies
   above every J of a design that keeps them, so a design that breaks them never beats one that
   keeps them. A candidate whose members are too strong for the step (`lms.model.simulate.step_limits`)
   or whose integration diverges is not run and gets `NOT_RUN`.
@@ -70,11 +70,14 @@ CHANNELS = {"body": ("LEFT REAR SEAT CROSSMEMBER X", "RIGHT REAR SEAT CROSSMEMBE
 # search, the body's displacement where it reaches its rebound speed, is not a permanent set (in free
 # flight after the car left the barrier it falls where the window ends), and the model's permanent
 # set (`permanent_set`, one elastic slope under p <= 0.2) cannot spring back what a real front end
-# does, so a term would trade the rebound for it. The engine weighs half the body: at 0.25 the
-# reference fit of test 10146 rated its engine pulse 0.606 (under the 0.62 of the pulse-only fit);
-# at 0.5 body 0.806, engine 0.697, rebound 3.01 m/s (2.61 measured) and its predictions smooth; at
-# 0.75 body 0.811, engine 0.744, rebound 2.69, but its restitution rose 0.022 over 30-70 km/h (0.02
-# allowed). "pulses": the fit before issue 20, pulses alone.
+# does, so a term would trade the rebound for it. The engine's weight, half the body's, was chosen
+# among three, each fitted to test 10146 (seed 0, on an AMD EPYC; the targets of issue 20 are not
+# held out, and a search's path depends on the CPU): at 0.25 the engine pulse rated 0.606 (under the
+# pulse-only fit's 0.62) and the predictions' restitution rose 0.044 over 31-37 km/h (0.02 allowed);
+# at 0.5 body 0.806, engine 0.697, rebound 3.01 m/s against 2.61 (0.40 of the 0.5 allowed) and a rise
+# of 0.010; at 0.75 body 0.811, engine 0.744, rebound 2.69, but a rise of 0.022. 0.5 is the one of the
+# three that meets every target but the residual crush; the rise does not move steadily with the
+# weight, so that pass is fragile (data/fits/README.md). "pulses": the fit before issue 20, pulses alone.
 OBJECTIVES = {
     "whole": {"body": 1.0, "engine": 0.5, "dynamic_crush": 1.0, "rebound": 1.0},
     "pulses": {"body": 0.8, "engine": 0.2},
@@ -692,16 +695,16 @@ def range_violations(design, fields, gamma, options, speeds_kmh, plastic=None, m
         The members that must be past their peak force at the lowest speed (default: the one-way
         ones; a fit passes those whose p its bounds hold, `lms.crashtests.bounds.Resolved.p`).
     max_crush_ratio, beyond_length_max : float
-        The members' limits at the highest speed (`lms.studies.search.member_violations`).
+        The members' limits at the highest speed (`lms.model.constraints.member_violations`).
     high_for : callable, optional
         ``high_for(low_violations) -> (n,) bool``: the rows to run at the highest speed once the
-        lowest is known (default all); the others count `lms.studies.search.CAP` in each column there.
+        lowest is known (default all); the others count `lms.model.constraints.CAP` in each column there.
 
     Returns
     -------
     violations : numpy.ndarray
         (n, k): each plastic member's (p - |δ|max / L) / p at the lowest speed (0 if past its peak),
-        then `lms.studies.search.member_violations` at the highest.
+        then `lms.model.constraints.member_violations` at the highest.
     failed : numpy.ndarray
         (n,) bool: a run at either speed did not run or diverged.
     checks : list of (quantity, value, limit, sense)
@@ -762,7 +765,7 @@ def compare(design, measured, options=None, *, weights=None, window_s=None, cfc=
     cfc : float
         Filter of the simulated pulses (as the measured ones). [Hz]
     max_crush_ratio, beyond_length_max : float
-        The members' limits (see `lms.studies.search.member_violations`).
+        The members' limits (see `lms.model.constraints.member_violations`).
     objective : {"whole", "pulses"}
         Which terms J holds (`OBJECTIVES`).
     test : lms.crashtests.read.CrashTest, optional
@@ -833,9 +836,10 @@ def compare(design, measured, options=None, *, weights=None, window_s=None, cfc=
         plastic = None if bounds is None else list(bounds.p)
         # under the search's step rule (flag), so that J here is the J the search ranked
         flagged = dataclasses.replace(options, step="flag")
-        over, _, checks = range_violations(design, one, np.array([design.gamma]), flagged, speed_range_kmh,
-                                           plastic, max_crush_ratio, beyond_length_max)
+        over, _, range_checks = range_violations(design, one, np.array([design.gamma]), flagged, speed_range_kmh,
+                                                 plastic, max_crush_ratio, beyond_length_max)
         violations = np.hstack([violations, over])
+        checks += range_checks  # after path_excess, as the columns of `violations` run
     order = list(weights)
     J = float(_objective(np.array([[errors[k] for k in order]]), [weights[k] for k in order], violations,
                          np.array([False]))[0])

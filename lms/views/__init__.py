@@ -4,5 +4,6 @@
 (``results/report.md``), `timeline` (Rerun recordings), `explorer` (the ipywidgets explorer),
 `svgframe` and `browser` (the explorer in a headless browser).
 
-Uses the model, the crash tests and the studies; nothing below imports it.
+Uses the model, the crash tests and the studies; nothing below imports it but `CrashResult.plot`,
+which imports `lms.views.plots` when called.
 """
