@@ -194,7 +194,24 @@ def readme_blocks(results=None):
     claims_text = (f"Under the default options {int(table['holds'].sum())} of the paper's {len(table)} claims hold "
                    f"({int(quantitative['holds'].sum())} of {len(quantitative)} quantitative). These do not: "
                    + ", ".join(f"`{cid}`" for cid in failing) + ".")
-    return {"figure": figure, "claims": _wrap(claims_text), "fits": fit_table().rstrip("\n")}
+    return {"figure": figure, "claims": _wrap(claims_text),
+            "fits": fit_table().rstrip("\n") + "\n\n" + _wrap(springback_text())}
+
+
+def springback_text():
+    """Why the reference Camry misses its residual crush, from its ``fit.json``'s springback."""
+    fit = reference_fits().get("nhtsa-10146")
+    sprung = None if fit is None else fit.get("springback")
+    if sprung is None:
+        return "The reference fit of test 10146 states no springback."
+    model = fit["metrics"]["body"]["simulated"]
+    total = sprung["dynamic_crush_m"] - sprung["residual_crush_m"]
+    met = next(t["met"] for t in fit["targets"] if t["target"].startswith("residual"))
+    return (f"The Camry {'meets' if met else 'misses'} its residual crush: of the {total:.3f} m it sprang back, its "
+            f"pulse shows {sprung['loaded_m']:.3f} m while the barrier still pushed (the fitted car "
+            f"{model['dynamic_crush_m'] - model['separation_crush_m']:.3f} m), {sprung['unloaded_m']:.3f} m after it "
+            f"left; a straight unloading line to the residual crush would return {sprung['energy_ratio']:.1f}× the "
+            "rebound's energy (`lms.crashtests.pulse.springback`).")
 
 
 def _wrap(text, width=100):
@@ -292,6 +309,15 @@ def substitutions(results=None):
                 f"{key}_rebound_sim": f"{fit['terms']['rebound']['simulated']:.2f} m/s",
                 f"{key}_rebound_meas": f"{fit['terms']['rebound']['measured']:.2f} m/s",
                 f"{key}_evaluations": f"{fit['search']['evaluations']:,}"}
+        sprung, model = fit.get("springback"), fit["metrics"]["body"]["simulated"]
+        if sprung is not None:  # the test states a residual crush (`lms.crashtests.pulse.springback`)
+            out |= {f"{key}_springback_total": f"{sprung['dynamic_crush_m'] - sprung['residual_crush_m']:.3f} m",
+                    f"{key}_springback_loaded": f"{sprung['loaded_m']:.3f} m",
+                    f"{key}_springback_model": f"{model['dynamic_crush_m'] - model['separation_crush_m']:.3f} m",
+                    f"{key}_springback_unloaded": f"{sprung['unloaded_m']:.3f} m",
+                    f"{key}_springback_energy": f"{sprung['straight_line_energy_j'] / 1000:.1f} kJ",
+                    f"{key}_springback_ratio": f"{sprung['energy_ratio']:.1f}",
+                    f"{key}_rebound_energy": f"{sprung['rebound_energy_j'] / 1000:.2f} kJ"}
     return out
 
 

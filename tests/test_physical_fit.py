@@ -460,6 +460,32 @@ def test_the_camry_residual_crush_within_15_percent(camry_reference):
     assert _met(camry_reference[0])["residual crush within 15 %"]
 
 
+def test_the_camry_springback_says_why_the_residual_crush_is_missed(camry_reference):
+    # the comparison's springback is the measured body pulse's (`lms.crashtests.pulse.springback`) with the
+    # car's mass; the limitations state its split and the straight line's energy, from the same numbers
+    from lms.crashtests.pulse import springback
+
+    c, stated = camry_reference
+    sb = c.springback
+    assert sb == springback(c.metrics["body"]["measured"], c.terms.loc["residual_crush", "measured"],
+                            c.design.total_mass_kg)
+    assert stated["springback"] == pytest.approx(sb.to_dict(), rel=1e-9)  # the committed fit.json says the same
+    # what the pulse shows under load, the fitted car follows to within 1 cm; the rest is after separation
+    model = c.metrics["body"]["simulated"]
+    assert abs((model.dynamic_crush_m - model.separation_crush_m) - sb.loaded_m) < 0.01
+    assert sb.unloaded_m > 2 * sb.loaded_m and sb.energy_ratio > 10
+    summary = json.loads(lms.jsonout.dumps({**stated, **c.to_dict()}))
+    sentence = next(line for line in fit.limitations(summary) if line.startswith("The residual-crush target"))
+    for number in (f"{sb.loaded_m:.3f} m sprung back", f"{sb.unloaded_m:.3f} m after",
+                   f"{sb.straight_line_energy_j / 1000:.1f} kJ", f"{sb.energy_ratio:.1f} times"):
+        assert number in sentence
+
+
+def test_the_neon_has_no_springback_to_state(neon_reference):
+    c, stated = neon_reference
+    assert c.springback is None and stated["springback"] is None  # a pulse file: no residual crush
+
+
 def test_the_camry_engine_pulse_rates_above_the_pulse_only_fit(camry_reference):
     assert camry_reference[0].ratings["engine"].overall > 0.62
 

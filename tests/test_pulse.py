@@ -13,7 +13,7 @@ from lms.crashtests import pulse
 from lms.crashtests.read import NHTSA_10146, read_nhtsa
 from lms.crashtests.pulse import (
     CFC_CLASSES, OLC_GRAVITY, STANDARD_GRAVITY, cfc_filter, channel_pulse, from_result, j211_coefficients,
-    pulse_metrics, rear_seat_pulse, remove_bias,
+    pulse_metrics, rear_seat_pulse, remove_bias, springback,
 )
 
 G = STANDARD_GRAVITY
@@ -164,6 +164,40 @@ def test_square_pulse_closed_forms():
     # the same pulse in g gives the same metrics
     in_g = pulse_metrics(t, decel / G, v0, units="g")
     assert in_g.to_dict() == pytest.approx(m.to_dict(), rel=1e-12)
+
+
+def test_springback_of_the_square_pulse_by_hand():
+    # The square pulse above (a = 100 m/s^2 to 0.22 s, V0 = 20 m/s): deepest crush C = 2 m at 0.2 s, where
+    # the deceleration is a; it leaves at 2 m/s from 0.22 s, where x = 20 * 0.22 - 50 * 0.22^2 = 1.98 m,
+    # and the first sample at that speed is the next (the one at 0.22 s carries a / 2): S = 1.98 - 2e-4 m
+    # (to the trapezoid's 2.5e-7 m over the half-step). With a residual crush R = 1.5 m and 1000 kg:
+    # sprung back under load C - S = 0.0202 m, after separation S - R = 0.4798 m; F = 1000 * 100
+    # = 100 kN (C - R = 0.5 m whatever S is); one straight unloading line from
+    # (C, F) to (R, 0) gives back F (C - R) / 2 = 25 kJ; the rebound carries 1000 * 2^2 / 2 = 2 kJ.
+    a, v0 = 100.0, 20.0
+    t = np.arange(3001) * 1e-4
+    decel = np.where(np.arange(3001) < 2200, a, 0.0)
+    decel[2200] = a / 2
+    sb = springback(pulse_metrics(t, decel, v0, units="mps2"), 1.5, 1000.0)
+    assert sb.dynamic_crush_m == pytest.approx(2.0, abs=1e-9) and sb.separation_crush_m == pytest.approx(1.9798, abs=1e-6)
+    assert sb.loaded_m == pytest.approx(0.0202, abs=1e-6) and sb.unloaded_m == pytest.approx(0.4798, abs=1e-6)
+    assert sb.force_n == pytest.approx(100e3, rel=1e-12)
+    assert sb.straight_line_energy_j == pytest.approx(25e3, rel=1e-8)
+    assert sb.rebound_energy_j == pytest.approx(2e3, rel=1e-8) and sb.energy_ratio == pytest.approx(12.5, rel=1e-8)
+    assert sb.to_dict()["energy_ratio"] == pytest.approx(12.5, rel=1e-8)
+    for bad in ((0.0, 1000.0), (float("nan"), 1000.0), (1.5, -1.0)):
+        with pytest.raises(ValueError, match="residual_crush_m|mass_kg"):
+            springback(pulse_metrics(t, decel, v0, units="mps2"), *bad)
+
+
+def test_springback_of_test_10146(camry, body):
+    # its damage profile averages 0.456 m; 0.746 - 0.663 m of springback under load, the rest after separation
+    m = pulse_metrics(body.index.to_numpy(), body.to_numpy(), camry.impact_speed_mps)
+    sb = springback(m, camry.vehicle.residual_crush_average_m, camry.test_mass_kg)
+    assert sb.loaded_m == pytest.approx(0.0833, abs=1e-4) and sb.unloaded_m == pytest.approx(0.2070, abs=1e-4)
+    assert sb.force_n == pytest.approx(camry.test_mass_kg * 30.01 * G, rel=1e-3)
+    # a straight unloading line to the residual crush would return over twelve times the rebound's energy
+    assert sb.energy_ratio == pytest.approx(12.59, abs=0.01)
 
 
 def half_sine(v0, T, dv):

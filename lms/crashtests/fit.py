@@ -57,7 +57,8 @@ from lms.model import constraints as _constraints
 from lms.model.options import Options
 from lms.model.dataset import DATA_DIR, PAPER_DATASET
 from .predict import PREDICTION_SPEEDS_KMH, predict, prediction_steps
-from .pulse import CFC, STANDARD_GRAVITY, channel_pulse, filtered_decel, integrate, pulse_metrics, simulated_pulses
+from .pulse import (CFC, STANDARD_GRAVITY, channel_pulse, filtered_decel, integrate, pulse_metrics, simulated_pulses,
+                    springback)
 
 PULSE_CHANNEL = "BODY X"  # the one channel of a pulse file (lms.crashtests.read.read_pulse)
 # The channels of an NHTSA test that give each mass's pulse, averaged (J211's CFC 60 for structure).
@@ -152,6 +153,9 @@ class Comparison:
         `lms.crashtests.bounds.Resolved.to_pandas` of the design: every bound, its value and whether it is active.
     objective_name : str
         ``"whole"`` or ``"pulses"``.
+    springback : lms.crashtests.pulse.Springback or None
+        The springback the test's residual crush implies, from its measured body pulse and the
+        car's mass (`lms.crashtests.pulse.springback`); None if the test states no residual crush.
     """
 
     design: object
@@ -168,6 +172,7 @@ class Comparison:
     terms: pd.DataFrame = None
     bounds: pd.DataFrame = None
     objective_name: str = "pulses"
+    springback: object = None
 
     @property
     def feasible(self):
@@ -222,6 +227,7 @@ class Comparison:
             "constraints": [{"quantity": r.quantity, "value": float(r.value), "limit": float(r.limit),
                              "sense": r.sense, "met": bool(r.met)} for r in self.constraints.itertuples()],
             "feasible": self.feasible,
+            "springback": None if self.springback is None else self.springback.to_dict(),
         }
 
 
@@ -854,8 +860,11 @@ def compare(design, measured, options=None, *, weights=None, window_s=None, cfc=
     rows += [(k, targets[k], body_terms[k], errors[k], weights.get(k, 0.0)) for k in targets]
     terms = pd.DataFrame(rows, columns=["term", "measured", "simulated", "error", "weight"]).set_index("term")
     bound_table = None if bounds is None else bounds.to_pandas(design)
+    sprung = None
+    if "residual_crush" in targets and "body" in metrics:
+        sprung = springback(metrics["body"]["measured"], targets["residual_crush"], design.total_mass_kg)
     return Comparison(design, options, result, pd.DataFrame(pulses), window, errors, weights, J, ratings,
-                      metrics, constraints, terms, bound_table, objective)
+                      metrics, constraints, terms, bound_table, objective, sprung)
 
 
 def _weights(weights, terms, objective="whole"):
@@ -1315,8 +1324,23 @@ def limitations(summary):
                 f"to release, its clearances plus its members' set, {simulated:.3f} m) to the average of the "
                 "six-point damage profile across the front (DPD1-6), which is smallest at the corners; the lumped "
                 "model has one axis. It is a target, not a term of J: a crush member unloads at its loading slope, "
-                "so it springs back F/k <= pL (p <= 0.20), far less than a real front end whose bent sheet "
-                "steel springs back too; a term would only trade the rebound for it.")
+                "so it springs back F/k <= pL (p <= 0.20), and a term would only trade the rebound for it.")
+        sprung = summary.get("springback")
+        if sprung is not None:
+            model = metrics.get("body", {}).get("simulated", {})
+            total = sprung["dynamic_crush_m"] - sprung["residual_crush_m"]
+            said += (f" The test's own pulse says how far a law could go: of the {total:.3f} m "
+                     f"between its dynamic crush ({sprung['dynamic_crush_m']:.3f} m) and its residual crush, its body "
+                     f"pulse shows {sprung['loaded_m']:.3f} m sprung back while the barrier still pushed"
+                     + (f" (the model: {model['dynamic_crush_m'] - model['separation_crush_m']:.3f} m)"
+                        if model.get("separation_crush_m") is not None else "")
+                     + f" and {sprung['unloaded_m']:.3f} m after the car had left it, under no force a pulse records; "
+                     f"springing back the whole {total:.3f} m along one straight unloading line from the force at the "
+                     f"deepest crush ({sprung['force_n'] / 1000:.0f} kN, the car's mass times its deceleration there) "
+                     f"would give back {sprung['straight_line_energy_j'] / 1000:.1f} kJ, "
+                     + (f"{sprung['energy_ratio']:.1f} times" if sprung.get("energy_ratio") is not None else "more than")
+                     + f" the rebound's kinetic energy ({sprung['rebound_energy_j'] / 1000:.2f} kJ). A law springing "
+                     "the front end back after separation would be fitted to the residual crush alone.")
         extra = []
         if vehicle.get("length_change_m"):
             extra.append(f"the car's overall length at the centreline shrank by {vehicle['length_change_m']:.3f} m "
@@ -1324,7 +1348,7 @@ def limitations(summary):
                          "from it)")
         if vehicle.get("max_crush_m"):
             extra.append(f"the deepest crush is {vehicle['max_crush_m']:.3f} m (CRHDST)")
-        if sep is not None:
+        if sep is not None and sprung is None:  # else said above, with the springback's split
             extra.append(f"the test's own body pulse reaches its rebound speed at {sep:.3f} m, so the structure "
                          "went on springing back after the body left it")
         out.append(said + (" For comparison: " + "; ".join(extra) + "." if extra else ""))

@@ -41,6 +41,11 @@ trapezoidal integrals of the samples from there on:
   that stops V0 over the same dynamic crush C, ESW = V0^2 / (2 g C)
   (M. Huang, *Vehicle Crash Mechanics*, CRC Press, 2002).
 
+Against a residual crush measured at rest, `springback` splits the
+springback into the part the pulse sees (while the barrier still pushed)
+and the part after separation, and gives what one straight unloading line
+from the deepest crush to the residual crush would give back.
+
 Accelerations in g use the standard gravity 9.80665 m/s^2 (NHTSA channels
 are in g's); only the OLC is divided by Euro NCAP's 9.81.
 """
@@ -367,6 +372,87 @@ def pulse_metrics(t_s, decel, v0_mps, *, units="g", t0_s=0.0, free_flight_m=0.06
         separation_time_s=float(t[separation]) if separation < t.size - 1 else None,
         _history=history,
     )
+
+
+# What a pulse says of the springback a test's residual crush implies. Between the deepest crush C
+# and the crush measured at rest R the front end sprang back C - R. The pulse sees the part while the
+# barrier still pushed, C - S (S: the displacement at separation, `PulseMetrics.separation_crush_m`),
+# and returns ½ m v_r² through it; the rest, S - R, happened after the car left the barrier, under no
+# force the pulse records. A law that unloads along one straight line from the force at the deepest
+# crush, F = m a(C), to the residual crush would give back ½ F (C - R): set beside ½ m v_r², it says
+# whether the residual crush is within reach of such a law (M. Huang, *Vehicle Crash Mechanics*,
+# 2002, relates springback and restitution the same way).
+@dataclass(frozen=True)
+class Springback:
+    """The springback between a pulse's deepest crush and the residual crush measured at rest.
+
+    Attributes
+    ----------
+    dynamic_crush_m : float
+        C, the pulse's largest displacement. [m]
+    separation_crush_m : float
+        S, its displacement when it reaches its rebound speed (`PulseMetrics.separation_crush_m`). [m]
+    residual_crush_m : float
+        R, measured at rest. [m]
+    loaded_m : float
+        C - S: sprung back while the barrier still pushed, the part the pulse sees. [m]
+    unloaded_m : float
+        S - R: after separation, under no force the pulse records (negative if R > S). [m]
+    force_n : float
+        F = m a(C), the vehicle's mass times its deceleration at the deepest crush. [N]
+    straight_line_energy_j : float
+        ½ F (C - R): what one straight unloading line from F at C to zero force at R gives back. [J]
+    rebound_energy_j : float
+        ½ m v_r², the kinetic energy the vehicle leaves the barrier with. [J]
+
+    JSON-ready `to_dict`.
+    """
+
+    dynamic_crush_m: float
+    separation_crush_m: float
+    residual_crush_m: float
+    loaded_m: float
+    unloaded_m: float
+    force_n: float
+    straight_line_energy_j: float
+    rebound_energy_j: float
+
+    @property
+    def energy_ratio(self):
+        """``straight_line_energy_j / rebound_energy_j`` (inf without rebound)."""
+        return self.straight_line_energy_j / self.rebound_energy_j if self.rebound_energy_j > 0 else math.inf
+
+    def to_dict(self):
+        """The attributes and ``energy_ratio`` (None if infinite), as a dict."""
+        ratio = self.energy_ratio
+        return {**asdict(self), "energy_ratio": ratio if math.isfinite(ratio) else None}
+
+
+def springback(metrics, residual_crush_m, mass_kg):
+    """The springback a residual crush implies, against what the pulse shows of it.
+
+    Parameters
+    ----------
+    metrics : PulseMetrics
+        Of the vehicle's (measured) pulse.
+    residual_crush_m : float
+        The crush measured at rest, e.g. the average of an NHTSA damage profile. [m]
+    mass_kg : float
+        The vehicle's mass. [kg]
+
+    Returns
+    -------
+    Springback
+    """
+    _positive("residual_crush_m", residual_crush_m)
+    _positive("mass_kg", mass_kg)
+    history = metrics.to_pandas()
+    far = int(np.argmax(history["displacement_m"].to_numpy()))
+    force = float(mass_kg * history["decel_g"].iloc[far] * STANDARD_GRAVITY)
+    c, s, r = metrics.dynamic_crush_m, metrics.separation_crush_m, float(residual_crush_m)
+    return Springback(dynamic_crush_m=c, separation_crush_m=s, residual_crush_m=r, loaded_m=c - s, unloaded_m=s - r,
+                      force_n=force, straight_line_energy_j=0.5 * force * (c - r),
+                      rebound_energy_j=0.5 * mass_kg * metrics.rebound_mps ** 2)
 
 
 def integrate(t_s, decel_mps2, v0_mps):
