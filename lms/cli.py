@@ -817,6 +817,11 @@ def fit_table(found):
             lines.append(f"    {term:<16}{cells[0]:>10}{cells[1]:>11}{row['error']:9.4f}{row['weight']:8.2f}")
     for target in c.targets():
         lines.append(f"  target {target['target']}: {'met' if target['met'] else 'MISSED'}")
+    if c.springback is not None:  # what the test's pulse shows of the springback its residual crush implies
+        sb, model = c.springback, c.metrics["body"]["simulated"]
+        lines.append(f"  springback to the residual crush: {sb.loaded_m:.3f} m under the barrier's load (simulated "
+                     f"{model.dynamic_crush_m - model.separation_crush_m:.3f} m), {sb.unloaded_m:.3f} m after separation; "
+                     f"a straight unloading line to it returns {sb.energy_ratio:.1f}x the rebound's energy")
     for mass in c.metrics:
         table = c.metric_table(mass)
         lines.append(f"  {mass} pulse (CFC 60)       measured  simulated")

@@ -395,3 +395,14 @@ def test_limitations_are_drawn_from_the_numbers(fitted):
     at_bound = dict(summary, bounds=[dict(gamma, value=gamma["high"], active=True)])
     assert f"gamma of all = {gamma['high']:.3g} (range {gamma['low']:g}–{gamma['high']:g})" in \
         " ".join(fit.limitations(at_bound))
+
+
+def test_the_fit_table_says_the_springback_of_a_test_with_a_residual_crush(fitted):
+    # `lms fit`'s text: under the targets, the test's springback split and the straight line's ratio
+    sb, model = fitted.comparison.springback, fitted.comparison.metrics["body"]["simulated"]
+    text = cli.fit_table(fitted)
+    line = next(line for line in text.splitlines() if line.startswith("  springback to the residual crush:"))
+    assert (f"{sb.loaded_m:.3f} m under the barrier's load (simulated "
+            f"{model.dynamic_crush_m - model.separation_crush_m:.3f} m), {sb.unloaded_m:.3f} m after separation") in line
+    assert f"returns {sb.energy_ratio:.1f}x the rebound's energy" in line
+    assert text.index("target residual crush") < text.index("springback to the residual crush")
