@@ -454,8 +454,10 @@ def test_the_camry_meets_its_targets_but_the_residual_crush(camry_reference):
     assert c.terms.loc["residual_crush", "simulated"] == fit.permanent_set(c.result)[0]
 
 
-@pytest.mark.xfail(strict=True, reason="the model's permanent set (0.724 m: a crush member springs back F/k <= pL "
-                                       "at one slope) is 59 % above the test's average DPD, 0.456 m")
+@pytest.mark.xfail(strict=True, reason="the model's permanent set (0.724 m) is 59 % above the test's average DPD, "
+                                       "0.456 m: the test's pulse shows 0.083 m of springback under the barrier's "
+                                       "load (the model 0.078 m), the other 0.207 m came after separation "
+                                       "(test_the_camry_springback_says_why_the_residual_crush_is_missed)")
 def test_the_camry_residual_crush_within_15_percent(camry_reference):
     assert _met(camry_reference[0])["residual crush within 15 %"]
 
