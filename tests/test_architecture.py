@@ -64,6 +64,35 @@ def test_a_planted_import_breaks_its_contract(copy, kind):
     assert "Contracts: 2 kept, 1 broken." in out, out
 
 
+def _unconstrained(where):
+    """The parts of the package at `where` that no contract places: each top-level module or subpackage
+    must be a layer or a utility, each subpackage (and sub-subpackage) an ancestor of the cycles contract."""
+    import tomllib
+
+    contracts = tomllib.loads((where / "pyproject.toml").read_text(encoding="utf-8"))["tool"]["importlinter"]["contracts"]
+    placed, ancestors = set(), set()
+    for contract in contracts:
+        for layer in contract.get("layers", ()):
+            placed |= {name.strip() for name in layer.split("|")}
+        placed |= set(contract.get("source_modules", ()))
+        ancestors |= set(contract.get("ancestors", ()))
+    package = where / "lms"
+    top = {f"lms.{p.stem}" for p in package.glob("*.py") if p.stem != "__init__"}
+    top |= {f"lms.{p.name}" for p in package.iterdir() if (p / "__init__.py").is_file()}
+    subpackages = {"lms." + ".".join(p.parent.relative_to(package).parts) for p in package.rglob("__init__.py")
+                   if p.parent != package}
+    return sorted(top - placed) + sorted(subpackages - ancestors)
+
+
+def test_every_part_of_the_package_is_placed_by_a_contract(copy):
+    assert _unconstrained(ROOT) == []
+    # a new top-level module and a new subpackage would be outside every contract: the check names them
+    (copy / "lms" / "extra.py").write_text('"""Planted."""\n', encoding="utf-8")
+    (copy / "lms" / "studies" / "planted").mkdir()
+    (copy / "lms" / "studies" / "planted" / "__init__.py").write_text('"""Planted."""\n', encoding="utf-8")
+    assert _unconstrained(copy) == ["lms.extra", "lms.studies.planted"]
+
+
 def test_help_lists_the_public_api_by_subpackage():
     # every name lms exports is listed in its docstring under the subpackage it comes from (`help(lms)`
     # prints the docstring), and is that subpackage's object
