@@ -205,13 +205,12 @@ def springback_text():
     if sprung is None:
         return "The reference fit of test 10146 states no springback."
     model = fit["metrics"]["body"]["simulated"]
-    total = sprung["dynamic_crush_m"] - sprung["residual_crush_m"]
     met = next(t["met"] for t in fit["targets"] if t["target"].startswith("residual"))
-    return (f"The Camry {'meets' if met else 'misses'} its residual crush: of the {total:.3f} m it sprang back, its "
-            f"pulse shows {sprung['loaded_m']:.3f} m while the barrier still pushed (the fitted car "
-            f"{model['dynamic_crush_m'] - model['separation_crush_m']:.3f} m), {sprung['unloaded_m']:.3f} m after it "
-            f"left; a straight unloading line to the residual crush would return {sprung['energy_ratio']:.1f}× the "
-            "rebound's energy (`lms.crashtests.pulse.springback`).")
+    return (f"The Camry {'meets' if met else 'misses'} its residual crush: the test's body reaches its rebound speed "
+            f"at {sprung['separation_crush_m']:.3f} m of crush (the fitted car's at {model['separation_crush_m']:.3f} m), "
+            f"already {_pct(sprung['separation_over_residual'] - 1, 0)} above the residual {sprung['residual_crush_m']:.3f} m; "
+            f"the last {sprung['after_separation_m']:.3f} m of springback came after, which the pulse does not see and "
+            "the model's set members do not do (`lms.crashtests.pulse.springback`).")
 
 
 def _wrap(text, width=100):
@@ -311,13 +310,14 @@ def substitutions(results=None):
                 f"{key}_evaluations": f"{fit['search']['evaluations']:,}"}
         sprung, model = fit.get("springback"), fit["metrics"]["body"]["simulated"]
         if sprung is not None:  # the test states a residual crush (`lms.crashtests.pulse.springback`)
-            out |= {f"{key}_springback_total": f"{sprung['dynamic_crush_m'] - sprung['residual_crush_m']:.3f} m",
-                    f"{key}_springback_loaded": f"{sprung['loaded_m']:.3f} m",
-                    f"{key}_springback_model": f"{model['dynamic_crush_m'] - model['separation_crush_m']:.3f} m",
-                    f"{key}_springback_unloaded": f"{sprung['unloaded_m']:.3f} m",
-                    f"{key}_springback_energy": f"{sprung['straight_line_energy_j'] / 1000:.1f} kJ",
-                    f"{key}_springback_ratio": f"{sprung['energy_ratio']:.1f}",
-                    f"{key}_rebound_energy": f"{sprung['rebound_energy_j'] / 1000:.2f} kJ"}
+            out |= {f"{key}_separation_meas": f"{sprung['separation_crush_m']:.3f} m",
+                    f"{key}_separation_sim": f"{model['separation_crush_m']:.3f} m",
+                    f"{key}_separation_over_residual": _pct(sprung["separation_over_residual"] - 1, 0),
+                    f"{key}_after_separation": f"{sprung['after_separation_m']:.3f} m",
+                    f"{key}_residual_meas": f"{sprung['residual_crush_m']:.3f} m",
+                    f"{key}_permanent_set": f"{fit['terms']['residual_crush']['simulated']:.3f} m",
+                    f"{key}_set_vs_separation": ("above" if fit["terms"]["residual_crush"]["simulated"]
+                                                 >= model["separation_crush_m"] else "below")}
     return out
 
 

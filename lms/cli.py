@@ -49,7 +49,7 @@ FIT_OBJECTIVE = """objective J (lower is better), over the window of evaluation 
         / (sum of the weights of the terms the test measures)
   the residual crush is a target, not a term: the test's (average of the EV5's damage profile
         DPD1-6) against the model's permanent set (clearances plus each member's set at release
-        along the body's last chain to release), which one unloading slope keeps far above it
+        along the body's longest chain): set members spring back nothing after they release
   --objective pulses (the fit before physical bounds): J = 0.8 e_body + 0.2 e_engine
   a member breaks its limits: J = 101 + 10 * sum(violations) + the above
 constraints: every member's |d|max / L <= 1, work beyond the crush lengths <= 1 % of E0 (each
@@ -817,11 +817,11 @@ def fit_table(found):
             lines.append(f"    {term:<16}{cells[0]:>10}{cells[1]:>11}{row['error']:9.4f}{row['weight']:8.2f}")
     for target in c.targets():
         lines.append(f"  target {target['target']}: {'met' if target['met'] else 'MISSED'}")
-    if c.springback is not None:  # what the test's pulse shows of the springback its residual crush implies
+    if c.springback is not None:  # where the test's pulse separates, against its residual crush
         sb, model = c.springback, c.metrics["body"]["simulated"]
-        lines.append(f"  springback to the residual crush: {sb.loaded_m:.3f} m under the barrier's load (simulated "
-                     f"{model.dynamic_crush_m - model.separation_crush_m:.3f} m), {sb.unloaded_m:.3f} m after separation; "
-                     f"a straight unloading line to it returns {sb.energy_ratio:.1f}x the rebound's energy")
+        lines.append(f"  the test's body separates at {sb.separation_crush_m:.3f} m of crush (simulated "
+                     f"{model.separation_crush_m:.3f} m), {100 * (sb.separation_over_residual - 1):.0f} % above its "
+                     f"residual crush: {sb.after_separation_m:.3f} m of springback came after, unseen by the pulse")
     for mass in c.metrics:
         table = c.metric_table(mass)
         lines.append(f"  {mass} pulse (CFC 60)       measured  simulated")

@@ -397,12 +397,16 @@ def test_limitations_are_drawn_from_the_numbers(fitted):
         " ".join(fit.limitations(at_bound))
 
 
-def test_the_fit_table_says_the_springback_of_a_test_with_a_residual_crush(fitted):
-    # `lms fit`'s text: under the targets, the test's springback split and the straight line's ratio
-    sb, model = fitted.comparison.springback, fitted.comparison.metrics["body"]["simulated"]
-    text = cli.fit_table(fitted)
-    line = next(line for line in text.splitlines() if line.startswith("  springback to the residual crush:"))
-    assert (f"{sb.loaded_m:.3f} m under the barrier's load (simulated "
-            f"{model.dynamic_crush_m - model.separation_crush_m:.3f} m), {sb.unloaded_m:.3f} m after separation") in line
-    assert f"returns {sb.energy_ratio:.1f}x the rebound's energy" in line
-    assert text.index("target residual crush") < text.index("springback to the residual crush")
+def test_the_fit_table_says_the_springback_of_a_test_with_a_residual_crush(camry, fitted):
+    # `lms fit`'s text: under the targets, where the test's body separates against its residual crush
+    whole = fit.fit_test(camry, popsize=1, maxiter=1, speed_range_kmh=None)  # the full 150 ms window
+    sb, model = whole.comparison.springback, whole.comparison.metrics["body"]["simulated"]
+    text = cli.fit_table(whole)
+    line = next(line for line in text.splitlines() if line.startswith("  the test's body separates at"))
+    assert (f"at {sb.separation_crush_m:.3f} m of crush (simulated {model.separation_crush_m:.3f} m), "
+            f"{100 * (sb.separation_over_residual - 1):.0f} % above its residual crush: "
+            f"{sb.after_separation_m:.3f} m of springback came after") in line
+    assert text.index("target residual crush") < text.index("the test's body separates at")
+    # over a 100 ms window the test's body has not separated yet (at 113 ms): no split is stated
+    assert fitted.comparison.metrics["body"]["measured"].separation_time_s is None
+    assert fitted.comparison.springback is None and "separates at" not in cli.fit_table(fitted)

@@ -454,33 +454,38 @@ def test_the_camry_meets_its_targets_but_the_residual_crush(camry_reference):
     assert c.terms.loc["residual_crush", "simulated"] == fit.permanent_set(c.result)[0]
 
 
-@pytest.mark.xfail(strict=True, reason="the model's permanent set (0.724 m) is 59 % above the test's average DPD, "
-                                       "0.456 m: the test's pulse shows 0.083 m of springback under the barrier's "
-                                       "load (the model 0.078 m), the other 0.207 m came after separation "
+@pytest.mark.xfail(strict=True, reason="the test's body separates 45 % above its residual crush and the fitted car, "
+                                       "following its pulse, keeps its set from there "
                                        "(test_the_camry_springback_says_why_the_residual_crush_is_missed)")
 def test_the_camry_residual_crush_within_15_percent(camry_reference):
     assert _met(camry_reference[0])["residual crush within 15 %"]
 
 
 def test_the_camry_springback_says_why_the_residual_crush_is_missed(camry_reference):
-    # the comparison's springback is the measured body pulse's (`lms.crashtests.pulse.springback`) with the
-    # car's mass; the limitations state its split and the straight line's energy, from the same numbers
+    # The test's body separates (its rebound speed) more than 15 % above the residual crush, and the
+    # fitted car, which follows the pulse there, keeps a permanent set above its own separation crush:
+    # the miss is the springback after separation, which the pulse does not see and set members do not do.
     from lms.crashtests.pulse import springback
 
     c, stated = camry_reference
     sb = c.springback
-    assert sb == springback(c.metrics["body"]["measured"], c.terms.loc["residual_crush", "measured"],
-                            c.design.total_mass_kg)
+    assert sb == springback(c.metrics["body"]["measured"], c.terms.loc["residual_crush", "measured"])
     assert stated["springback"] == pytest.approx(sb.to_dict(), rel=1e-9)  # the committed fit.json says the same
-    # what the pulse shows under load, the fitted car follows to within 1 cm; the rest is after separation
     model = c.metrics["body"]["simulated"]
-    assert abs((model.dynamic_crush_m - model.separation_crush_m) - sb.loaded_m) < 0.01
-    assert sb.unloaded_m > 2 * sb.loaded_m and sb.energy_ratio > 10
+    assert abs(model.separation_crush_m - sb.separation_crush_m) < 0.01
+    assert sb.separation_over_residual > 1 + fit.TARGETS["residual_crush_relative"]
+    assert fit.permanent_set(c.result)[0] >= model.separation_crush_m
     summary = json.loads(lms.jsonout.dumps({**stated, **c.to_dict()}))
     sentence = next(line for line in fit.limitations(summary) if line.startswith("The residual-crush target"))
-    for number in (f"{sb.loaded_m:.3f} m sprung back", f"{sb.unloaded_m:.3f} m after",
-                   f"{sb.straight_line_energy_j / 1000:.1f} kJ", f"{sb.energy_ratio:.1f} times"):
+    for number in (f"rebound speed at {sb.separation_crush_m:.3f} m of crush",
+                   f"(the fitted car's at {model.separation_crush_m:.3f} m)",
+                   f"already {100 * (sb.separation_over_residual - 1):.0f} % above the residual crush (15 % allowed)",
+                   f"the last {sb.after_separation_m:.3f} m of its springback", "is above its separation crush"):
         assert number in sentence
+    # a summary written before the springback was stated (an older fit.json) still gives the sentence
+    older = {k: v for k, v in summary.items() if k != "springback"}
+    assert any(line.startswith("The residual-crush target") and "rebound speed at" in line
+               for line in fit.limitations(older))
 
 
 def test_the_neon_has_no_springback_to_state(neon_reference):

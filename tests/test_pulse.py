@@ -167,37 +167,43 @@ def test_square_pulse_closed_forms():
 
 
 def test_springback_of_the_square_pulse_by_hand():
-    # The square pulse above (a = 100 m/s^2 to 0.22 s, V0 = 20 m/s): deepest crush C = 2 m at 0.2 s, where
-    # the deceleration is a; it leaves at 2 m/s from 0.22 s, where x = 20 * 0.22 - 50 * 0.22^2 = 1.98 m,
-    # and the first sample at that speed is the next (the one at 0.22 s carries a / 2): S = 1.98 - 2e-4 m
-    # (to the trapezoid's 2.5e-7 m over the half-step). With a residual crush R = 1.5 m and 1000 kg:
-    # sprung back under load C - S = 0.0202 m, after separation S - R = 0.4798 m; F = 1000 * 100
-    # = 100 kN (C - R = 0.5 m whatever S is); one straight unloading line from
-    # (C, F) to (R, 0) gives back F (C - R) / 2 = 25 kJ; the rebound carries 1000 * 2^2 / 2 = 2 kJ.
+    # The square pulse above (a = 100 m/s^2 to 0.22 s, V0 = 20 m/s): deepest crush C = 2 m at 0.2 s; it
+    # leaves at 2 m/s from 0.22 s, where x = 20 * 0.22 - 50 * 0.22^2 = 1.98 m, and the first sample at that
+    # speed is the next (the one at 0.22 s carries a / 2): S = 1.98 - 2e-4 m (to the trapezoid's 2.5e-7 m
+    # over the half-step). Against a residual crush R = 1.5 m: C - S = 0.0202 m before separation,
+    # S - R = 0.4798 m after, S / R = 1.9798 / 1.5.
     a, v0 = 100.0, 20.0
     t = np.arange(3001) * 1e-4
     decel = np.where(np.arange(3001) < 2200, a, 0.0)
     decel[2200] = a / 2
-    sb = springback(pulse_metrics(t, decel, v0, units="mps2"), 1.5, 1000.0)
+    m = pulse_metrics(t, decel, v0, units="mps2")
+    sb = springback(m, 1.5)
     assert sb.dynamic_crush_m == pytest.approx(2.0, abs=1e-9) and sb.separation_crush_m == pytest.approx(1.9798, abs=1e-6)
-    assert sb.loaded_m == pytest.approx(0.0202, abs=1e-6) and sb.unloaded_m == pytest.approx(0.4798, abs=1e-6)
-    assert sb.force_n == pytest.approx(100e3, rel=1e-12)
-    assert sb.straight_line_energy_j == pytest.approx(25e3, rel=1e-8)
-    assert sb.rebound_energy_j == pytest.approx(2e3, rel=1e-8) and sb.energy_ratio == pytest.approx(12.5, rel=1e-8)
-    assert sb.to_dict()["energy_ratio"] == pytest.approx(12.5, rel=1e-8)
-    for bad in ((0.0, 1000.0), (float("nan"), 1000.0), (1.5, -1.0)):
-        with pytest.raises(ValueError, match="residual_crush_m|mass_kg"):
-            springback(pulse_metrics(t, decel, v0, units="mps2"), *bad)
+    assert sb.residual_crush_m == 1.5
+    assert sb.before_separation_m == pytest.approx(0.0202, abs=1e-6)
+    assert sb.after_separation_m == pytest.approx(0.4798, abs=1e-6)
+    assert sb.separation_over_residual == pytest.approx(1.9798 / 1.5, abs=1e-6)
+    assert sb.to_dict()["after_separation_m"] == sb.after_separation_m
+    # a residual above the separation crush springs back before it: a negative part after
+    assert springback(m, 1.99).after_separation_m == pytest.approx(1.9798 - 1.99, abs=1e-6)
+    for bad, says in ((0.0, "residual_crush_m = 0.0: expected a positive"), (float("nan"), "residual_crush_m = nan"),
+                      (2.5, "residual_crush_m = 2.5: expected at most the pulse's dynamic crush, 2 m")):
+        with pytest.raises(ValueError, match=says):
+            springback(m, bad)
+    # cut at 0.21 s the pulse is still slowing the car back at its last sample: no separation to split at
+    cut = pulse_metrics(t[:2101], decel[:2101], v0, units="mps2")
+    assert cut.separation_time_s is None
+    with pytest.raises(ValueError, match="has not separated within the record"):
+        springback(cut, 1.5)
 
 
 def test_springback_of_test_10146(camry, body):
-    # its damage profile averages 0.456 m; 0.746 - 0.663 m of springback under load, the rest after separation
+    # its damage profile averages 0.456 m; its body separates at 0.663 m, 45 % above it
     m = pulse_metrics(body.index.to_numpy(), body.to_numpy(), camry.impact_speed_mps)
-    sb = springback(m, camry.vehicle.residual_crush_average_m, camry.test_mass_kg)
-    assert sb.loaded_m == pytest.approx(0.0833, abs=1e-4) and sb.unloaded_m == pytest.approx(0.2070, abs=1e-4)
-    assert sb.force_n == pytest.approx(camry.test_mass_kg * 30.01 * G, rel=1e-3)
-    # a straight unloading line to the residual crush would return over twelve times the rebound's energy
-    assert sb.energy_ratio == pytest.approx(12.59, abs=0.01)
+    sb = springback(m, camry.vehicle.residual_crush_average_m)
+    assert sb.before_separation_m == pytest.approx(0.0833, abs=1e-4)
+    assert sb.after_separation_m == pytest.approx(0.2070, abs=1e-4)
+    assert sb.separation_over_residual == pytest.approx(1.454, abs=1e-3)
 
 
 def half_sine(v0, T, dv):

@@ -154,8 +154,9 @@ class Comparison:
     objective_name : str
         ``"whole"`` or ``"pulses"``.
     springback : lms.crashtests.pulse.Springback or None
-        The springback the test's residual crush implies, from its measured body pulse and the
-        car's mass (`lms.crashtests.pulse.springback`); None if the test states no residual crush.
+        The test's springback from its dynamic crush to its residual crush, split where its
+        measured body pulse separates (`lms.crashtests.pulse.springback`); None if the test states
+        no residual crush or its pulse does not separate within the window.
     """
 
     design: object
@@ -633,9 +634,9 @@ def _simulated_terms(t, body_g, v0_mps, inside):
 
 
 # The residual crush a test measures at rest is the front end's permanent set. In the model a one-way
-# member releases the body at the deformation where its unloading force reaches zero; the body's front
-# is then as short as its last chain to release: its clearances closed (the bumper's travel does not
-# come back) plus each member's deformation at release. Mounts (two-way) are taken to spring back.
+# member keeps the deformation where its unloading force reaches zero (its set); the body's front is
+# then as short as its longest chain of set members: its clearances closed (the bumper's travel does
+# not come back) plus each member's set. Mounts (two-way) are taken to spring back.
 def permanent_set(result):
     """The model's residual crush: the permanent set of the body's front end, and of each member.
 
@@ -862,7 +863,10 @@ def compare(design, measured, options=None, *, weights=None, window_s=None, cfc=
     bound_table = None if bounds is None else bounds.to_pandas(design)
     sprung = None
     if "residual_crush" in targets and "body" in metrics:
-        sprung = springback(metrics["body"]["measured"], targets["residual_crush"], design.total_mass_kg)
+        body = metrics["body"]["measured"]
+        # a pulse that has not separated within the window, or a residual above its crush, has no split to state
+        if body.separation_time_s is not None and targets["residual_crush"] <= body.dynamic_crush_m:
+            sprung = springback(body, targets["residual_crush"])
     return Comparison(design, options, result, pd.DataFrame(pulses), window, errors, weights, J, ratings,
                       metrics, constraints, terms, bound_table, objective, sprung)
 
@@ -1320,35 +1324,36 @@ def limitations(summary):
             out.append("The residual-crush target is not judged: a member of the body's chains still carries load "
                        "when the run ends, so the car has no permanent set yet (a longer t_end would give it).")
     if any(t["target"].startswith("residual") and t["simulated"] is not None for t in missed):
-        said = ("The residual-crush target holds the model's permanent set (`permanent_set`: the body's last chain "
-                f"to release, its clearances plus its members' set, {simulated:.3f} m) to the average of the "
-                "six-point damage profile across the front (DPD1-6), which is smallest at the corners; the lumped "
-                "model has one axis. It is a target, not a term of J: a crush member unloads at its loading slope, "
-                "so it springs back F/k <= pL (p <= 0.20), and a term would only trade the rebound for it.")
+        said = ("The residual-crush target holds the model's permanent set (`permanent_set`: along the body's longest "
+                f"chain of set members, its clearances closed plus its members' set, {simulated:.3f} m) to the "
+                "average of the six-point damage profile across the front (DPD1-6), which is smallest at the corners "
+                "(the lumped model has one axis). It is a target, not a term of J.")
         sprung = summary.get("springback")
+        model_sep = metrics.get("body", {}).get("simulated", {}).get("separation_crush_m")
         if sprung is not None:
-            model = metrics.get("body", {}).get("simulated", {})
-            total = sprung["dynamic_crush_m"] - sprung["residual_crush_m"]
-            said += (f" The test's own pulse says how far a law could go: of the {total:.3f} m "
-                     f"between its dynamic crush ({sprung['dynamic_crush_m']:.3f} m) and its residual crush, its body "
-                     f"pulse shows {sprung['loaded_m']:.3f} m sprung back while the barrier still pushed"
-                     + (f" (the model: {model['dynamic_crush_m'] - model['separation_crush_m']:.3f} m)"
-                        if model.get("separation_crush_m") is not None else "")
-                     + f" and {sprung['unloaded_m']:.3f} m after the car had left it, under no force a pulse records; "
-                     f"springing back the whole {total:.3f} m along one straight unloading line from the force at the "
-                     f"deepest crush ({sprung['force_n'] / 1000:.0f} kN, the car's mass times its deceleration there) "
-                     f"would give back {sprung['straight_line_energy_j'] / 1000:.1f} kJ, "
-                     + (f"{sprung['energy_ratio']:.1f} times" if sprung.get("energy_ratio") is not None else "more than")
-                     + f" the rebound's kinetic energy ({sprung['rebound_energy_j'] / 1000:.2f} kJ). A law springing "
-                     "the front end back after separation would be fitted to the residual crush alone.")
+            said += (f" The test's pulse says why the model cannot reach it: its body reaches its rebound speed at "
+                     f"{sprung['separation_crush_m']:.3f} m of crush"
+                     + ("" if model_sep is None else f" (the fitted car's at {model_sep:.3f} m)")
+                     + f", already {100 * (sprung['separation_over_residual'] - 1):.0f} % above the residual crush "
+                     f"({100 * TARGETS['residual_crush_relative']:.0f} % allowed), so the last "
+                     f"{sprung['after_separation_m']:.3f} m of its springback came after that, where the body's "
+                     "displacement no longer measures the crush. The model's members keep their set once they "
+                     f"release (its permanent set, {simulated:.3f} m, is "
+                     + ("" if model_sep is None else "above " if simulated >= model_sep else "below ")
+                     + ("its separation crush" if model_sep is not None else "what it is")
+                     + "); a law springing the front end back after separation would be fitted to the residual crush "
+                     "alone.")
         extra = []
         if vehicle.get("length_change_m"):
-            extra.append(f"the car's overall length at the centreline shrank by {vehicle['length_change_m']:.3f} m "
-                         f"(BX1 - AX1: the model is {100 * (simulated / vehicle['length_change_m'] - 1):+.0f} % "
-                         "from it)")
+            shrank = vehicle["length_change_m"]
+            extra.append(f"the car's overall length at the centreline shrank by {shrank:.3f} m (BX1 - AX1: the model "
+                         f"is {100 * (simulated / shrank - 1):+.0f} % from it"
+                         + ("" if sprung is None else f"; against it, {sprung['separation_crush_m'] - shrank:.3f} m "
+                            "of springback after separation")
+                         + ")")
         if vehicle.get("max_crush_m"):
             extra.append(f"the deepest crush is {vehicle['max_crush_m']:.3f} m (CRHDST)")
-        if sep is not None and sprung is None:  # else said above, with the springback's split
+        if sep is not None and sprung is None:  # else said above
             extra.append(f"the test's own body pulse reaches its rebound speed at {sep:.3f} m, so the structure "
                          "went on springing back after the body left it")
         out.append(said + (" For comparison: " + "; ".join(extra) + "." if extra else ""))

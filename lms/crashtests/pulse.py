@@ -42,9 +42,8 @@ trapezoidal integrals of the samples from there on:
   (M. Huang, *Vehicle Crash Mechanics*, CRC Press, 2002).
 
 Against a residual crush measured at rest, `springback` splits the
-springback into the part the pulse sees (while the barrier still pushed)
-and the part after separation, and gives what one straight unloading line
-from the deepest crush to the residual crush would give back.
+springback from the dynamic crush into the part the body's displacement
+follows (up to its rebound speed) and the part after it.
 
 Accelerations in g use the standard gravity 9.80665 m/s^2 (NHTSA channels
 are in g's); only the OLC is divided by Euro NCAP's 9.81.
@@ -260,10 +259,10 @@ class PulseMetrics:
         rebound / V0.
     separation_crush_m : float
         Displacement when the vehicle reaches its rebound speed (its lowest velocity, at or after
-        the largest displacement): the structure has given back all the push it will, and the
-        vehicle leaves it. For a lumped model, whose members unload along their laws, it is the
-        permanent set the vehicle leaves the barrier with; for a test it is an upper bound of the
-        residual crush measured at rest (the structure goes on springing back after separation). [m]
+        the largest displacement): the structure's net push on it ends there, the pulse's stand-in
+        for leaving the barrier. After it the displacement no longer measures the crush: a test's
+        structure goes on springing back (`springback`), a lumped model's members keep what set
+        they have once they release. [m]
     separation_time_s : float or None
         When it separates; None if the lowest velocity is the record's last sample (the vehicle
         may still be pushed back, or has not stopped). [s]
@@ -374,17 +373,16 @@ def pulse_metrics(t_s, decel, v0_mps, *, units="g", t0_s=0.0, free_flight_m=0.06
     )
 
 
-# What a pulse says of the springback a test's residual crush implies. Between the deepest crush C
-# and the crush measured at rest R the front end sprang back C - R. The pulse sees the part while the
-# barrier still pushed, C - S (S: the displacement at separation, `PulseMetrics.separation_crush_m`),
-# and returns ½ m v_r² through it; the rest, S - R, happened after the car left the barrier, under no
-# force the pulse records. A law that unloads along one straight line from the force at the deepest
-# crush, F = m a(C), to the residual crush would give back ½ F (C - R): set beside ½ m v_r², it says
-# whether the residual crush is within reach of such a law (M. Huang, *Vehicle Crash Mechanics*,
-# 2002, relates springback and restitution the same way).
+# What a pulse says of a residual crush measured at rest. From the deepest crush C the front end
+# sprang back to R. The body's displacement follows it until the body reaches its rebound speed, at
+# S (`PulseMetrics.separation_crush_m`: its lowest velocity, where the structure's net push on it
+# ends, the pulse's stand-in for leaving the barrier); after that the body's displacement no longer
+# measures the crush, so S - R is springback the pulse cannot see. A model whose members keep their
+# set once they release springs back little after S, so S / R says how far above R its residual
+# crush must stay when it follows the pulse.
 @dataclass(frozen=True)
 class Springback:
-    """The springback between a pulse's deepest crush and the residual crush measured at rest.
+    """A pulse's deepest crush and separation crush against the residual crush measured at rest.
 
     Attributes
     ----------
@@ -394,16 +392,13 @@ class Springback:
         S, its displacement when it reaches its rebound speed (`PulseMetrics.separation_crush_m`). [m]
     residual_crush_m : float
         R, measured at rest. [m]
-    loaded_m : float
-        C - S: sprung back while the barrier still pushed, the part the pulse sees. [m]
-    unloaded_m : float
-        S - R: after separation, under no force the pulse records (negative if R > S). [m]
-    force_n : float
-        F = m a(C), the vehicle's mass times its deceleration at the deepest crush. [N]
-    straight_line_energy_j : float
-        ½ F (C - R): what one straight unloading line from F at C to zero force at R gives back. [J]
-    rebound_energy_j : float
-        ½ m v_r², the kinetic energy the vehicle leaves the barrier with. [J]
+    before_separation_m : float
+        C - S: sprung back by the rebound speed, the part the body's displacement follows. [m]
+    after_separation_m : float
+        S - R: after that, where the body's displacement no longer measures the crush (negative
+        if R > S). [m]
+    separation_over_residual : float
+        S / R.
 
     JSON-ready `to_dict`.
     """
@@ -411,48 +406,45 @@ class Springback:
     dynamic_crush_m: float
     separation_crush_m: float
     residual_crush_m: float
-    loaded_m: float
-    unloaded_m: float
-    force_n: float
-    straight_line_energy_j: float
-    rebound_energy_j: float
-
-    @property
-    def energy_ratio(self):
-        """``straight_line_energy_j / rebound_energy_j`` (inf without rebound)."""
-        return self.straight_line_energy_j / self.rebound_energy_j if self.rebound_energy_j > 0 else math.inf
+    before_separation_m: float
+    after_separation_m: float
+    separation_over_residual: float
 
     def to_dict(self):
-        """The attributes and ``energy_ratio`` (None if infinite), as a dict."""
-        ratio = self.energy_ratio
-        return {**asdict(self), "energy_ratio": ratio if math.isfinite(ratio) else None}
+        """The attributes as a dict."""
+        return asdict(self)
 
 
-def springback(metrics, residual_crush_m, mass_kg):
-    """The springback a residual crush implies, against what the pulse shows of it.
+def springback(metrics, residual_crush_m):
+    """Split the springback from a pulse's deepest crush to a residual crush where the pulse separates.
 
     Parameters
     ----------
     metrics : PulseMetrics
-        Of the vehicle's (measured) pulse.
+        Of the vehicle's (measured) pulse; it must reach its rebound speed within its record.
     residual_crush_m : float
-        The crush measured at rest, e.g. the average of an NHTSA damage profile. [m]
-    mass_kg : float
-        The vehicle's mass. [kg]
+        The crush measured at rest, e.g. the average of an NHTSA damage profile, at most the
+        pulse's dynamic crush. [m]
 
     Returns
     -------
     Springback
+
+    Raises
+    ------
+    ValueError
+        If the residual crush is not a positive number up to the dynamic crush, or the pulse's
+        lowest velocity is its last sample (it has not separated within the record).
     """
     _positive("residual_crush_m", residual_crush_m)
-    _positive("mass_kg", mass_kg)
-    history = metrics.to_pandas()
-    far = int(np.argmax(history["displacement_m"].to_numpy()))
-    force = float(mass_kg * history["decel_g"].iloc[far] * STANDARD_GRAVITY)
     c, s, r = metrics.dynamic_crush_m, metrics.separation_crush_m, float(residual_crush_m)
-    return Springback(dynamic_crush_m=c, separation_crush_m=s, residual_crush_m=r, loaded_m=c - s, unloaded_m=s - r,
-                      force_n=force, straight_line_energy_j=0.5 * force * (c - r),
-                      rebound_energy_j=0.5 * mass_kg * metrics.rebound_mps ** 2)
+    if r > c:
+        raise ValueError(f"residual_crush_m = {r:g}: expected at most the pulse's dynamic crush, {c:g} m")
+    if metrics.separation_time_s is None:
+        raise ValueError("the pulse's lowest velocity is its last sample: it has not separated within the record, "
+                         "so its separation crush is not known")
+    return Springback(dynamic_crush_m=c, separation_crush_m=s, residual_crush_m=r, before_separation_m=c - s,
+                      after_separation_m=s - r, separation_over_residual=s / r)
 
 
 def integrate(t_s, decel_mps2, v0_mps):
