@@ -187,6 +187,7 @@ def test_springback_of_the_square_pulse_by_hand():
     # a residual above the separation crush springs back before it: a negative part after
     assert springback(m, 1.99).after_separation_m == pytest.approx(1.9798 - 1.99, abs=1e-6)
     for bad, says in ((0.0, "residual_crush_m = 0.0: expected a positive"), (float("nan"), "residual_crush_m = nan"),
+                      (True, "residual_crush_m = True: expected a positive"),
                       (2.5, "residual_crush_m = 2.5: expected at most the pulse's dynamic crush, 2 m")):
         with pytest.raises(ValueError, match=says):
             springback(m, bad)

@@ -565,13 +565,18 @@ def _uniform_step(t):
     return step
 
 
+def _number(value):
+    # bool is an int in Python: True would pass as 1
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+
+
 def _positive(name, value):
-    if not (isinstance(value, (int, float, np.integer, np.floating)) and math.isfinite(value) and value > 0):
+    if not (_number(value) and math.isfinite(value) and value > 0):
         raise ValueError(f"{name} = {value!r}: expected a positive finite number")
 
 
 def _non_negative(name, value):
-    if not (isinstance(value, (int, float, np.integer, np.floating)) and math.isfinite(value) and value >= 0):
+    if not (_number(value) and math.isfinite(value) and value >= 0):
         raise ValueError(f"{name} = {value!r}: expected a non-negative finite number")
 
 
