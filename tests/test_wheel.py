@@ -35,6 +35,14 @@ def installed(tmp_path_factory):
     env_dir = base / "env"
     venv.EnvBuilder(system_site_packages=True, with_pip=True).create(env_dir)
     python = env_dir / "bin" / "python"
+    if sys.prefix != sys.base_prefix:
+        # run from a virtual environment, whose packages "system site-packages" does not reach (it means the base
+        # interpreter's): a path file hands them on, as plain paths so that their own .pth files (the checkout's
+        # editable install among them) are not run
+        site_dir = subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                                  capture_output=True, text=True, check=True).stdout.strip()
+        outer = [p for p in sys.path if p.endswith("site-packages") and p.startswith(sys.prefix)]
+        Path(site_dir, "outer_environment.pth").write_text("".join(f"{p}\n" for p in outer))
     done = subprocess.run([str(python), "-m", "pip", "install", "--no-deps", "--no-index", str(wheel)],
                           capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-3000:]
