@@ -1,7 +1,8 @@
 """Every number and table the documentation and the README quote, read from the pipeline's outputs.
 
 Nothing here computes a result: it reads ``results/`` (the pipeline's build: summaries, tables,
-executed notebooks, manifest), ``data/fits/*/fit.json`` (the reference fits) and
+executed notebooks, manifest), ``data/fits/*/`` (the reference fits: ``fit.json``, and the
+predictions ``lms predict`` wrote beside the Camry's) and
 ``benchmarks/runs/*.json`` (the benchmark scripts' ``--json`` records) and formats them.
 ``docs/conf.py`` calls `write_all` and `substitutions` at build time; the README's quoted numbers
 sit between ``<!-- generated: NAME -->`` and ``<!-- /generated -->`` markers and are rewritten or
@@ -40,7 +41,10 @@ NOTEBOOKS = {
     "crash-test": "Two NHTSA tests fitted; topologies compared; predictions at other speeds",
 }
 # what the reference fits are called in the tables (the cars' names; the numbers come from fit.json)
-FIT_LABELS = {"nhtsa-10146": "10146 Camry", "nhtsa-2320": "2320 Neon"}
+FIT_LABELS = {"nhtsa-10146": "10146 Camry", "nhtsa-2320": "2320 Neon", "nhtsa-10146-paper": "10146 Camry",
+              "nhtsa-2320-paper": "2320 Neon"}
+# the reference car whose predictions the README shows (predictions.csv and .png written by lms predict)
+PREDICTED = "nhtsa-10146"
 REQUIRED = ("manifest.json", "report.md", "summaries/study-normal.json", "summaries/study-reversed.json",
             "tables/claims.csv", "tables/variants-variants.csv", "tables/sensitivity-lambdas.csv",
             *(f"notebooks/{name}.ipynb" for name in NOTEBOOKS))
@@ -161,11 +165,12 @@ def fit_row(name, fit):
     else:
         residual = "– (no EV5)"
     crush = f"{t['dynamic_crush']['simulated']:.3f} / {t['dynamic_crush']['measured']:.3f}"
-    return [FIT_LABELS.get(name, name), fit["search"]["topology"], body, engine, crush, rebound, residual]
+    size = f"{len(fit['parameters']['members'])} / {fit['search']['parameters_per_dof']:.2f}"
+    return [FIT_LABELS.get(name, name), fit["search"]["topology"], body, engine, crush, rebound, residual, size]
 
 
 FIT_HEADER = ["test", "topology", "body ISO", "engine ISO", "crush sim / meas [m]", "rebound sim / meas [m/s]",
-              "residual sim / meas [m]"]
+              "residual sim / meas [m]", "members / parameters per moving mass"]
 
 
 def fit_table():
@@ -195,7 +200,61 @@ def readme_blocks(results=None):
                    f"({int(quantitative['holds'].sum())} of {len(quantitative)} quantitative). These do not: "
                    + ", ".join(f"`{cid}`" for cid in failing) + ".")
     return {"figure": figure, "claims": _wrap(claims_text),
-            "fits": fit_table().rstrip("\n") + "\n\n" + _wrap(springback_text())}
+            "fits": fit_table().rstrip("\n") + "\n\n" + _wrap(springback_text()),
+            "predictions": predictions_figure(), "limitations": _wrap(limitations_text())}
+
+
+def reference_predictions(name=PREDICTED):
+    """The predictions ``lms predict`` wrote beside a reference fit (``data/fits/NAME/predictions.csv``)."""
+    import pandas as pd
+
+    path = FITS / name / "predictions.csv"
+    if not path.is_file():
+        raise MissingResults(f"{path}: missing; write it with lms predict --dataset {FITS / name} --speeds 30:70:1 "
+                             f"--out {path} --figure {path.with_suffix('.png')}")
+    return pd.read_csv(path)
+
+
+def predictions_figure(name=PREDICTED):
+    """The README's prediction figure: the reference car at other speeds, its numbers in the caption."""
+    from lms.crashtests.predict import prediction_steps
+
+    table = reference_predictions(name)
+    steps = prediction_steps(table)
+    low, high = table["speed_kmh"].min(), table["speed_kmh"].max()
+    return (f"![The reference {FIT_LABELS[name]} at {low:g}-{high:g} km/h, its members unchanged (predictions, "
+            f"not measured): peak {table['peak_g'].min():.1f}-{table['peak_g'].max():.1f} g, dynamic crush "
+            f"{table['dynamic_crush_m'].min():.2f}-{table['dynamic_crush_m'].max():.2f} m, restitution "
+            f"{table['restitution'].max():.2f} falling to {table['restitution'].iloc[-1]:.2f}; "
+            f"{'smooth' if steps['smooth'] else 'NOT smooth'} (largest steps {_pct(steps['peak_relative'])} in peak, "
+            f"{_pct(steps['crush_relative'])} in crush)](data/fits/{name}/predictions.png)")
+
+
+def limitations_text(name=PREDICTED):
+    """The README's short limitations: energy returned and absorbed, rigid links, what the predictions
+    rest on, what the model cannot represent (``lms.crashtests.fit.limitations`` says it in full)."""
+    from lms.crashtests.fit import RIGID_DEFLECTION_M, RIGID_ENERGY_FRACTION
+
+    fit = reference_fits()[name]
+    members = fit["parameters"]["members"]
+    returned = sorted(members.items(), key=lambda kv: -kv[1]["returned_energy_fraction"])
+    absorbed = sorted(members.items(), key=lambda kv: -kv[1]["energy_fraction"])
+    rigid = [m for m, v in members.items() if v["two_way"] and v["energy_fraction"] < RIGID_ENERGY_FRACTION
+             and v["max_crush_ratio"] * v["crush_length_m"] < RIGID_DEFLECTION_M]
+    # the room the body's chains through the engine leave it (the model's engine is a point)
+    spare = [b["high"] - b["value"] for b in fit["bounds"] if b["parameter"] == "path_length_m"
+             and b["applies_to"].startswith("body:") and "engine" in (b.get("through") or "").split(", ")]
+    table = reference_predictions(name)
+    return (f"What the {FIT_LABELS[name]} rests on: its members give back "
+            + ", ".join(f"{m} {_pct(v['returned_energy_fraction'])}" for m, v in returned[:3])
+            + " of E0 and absorb " + ", ".join(f"{m} {_pct(v['energy_fraction'], 0)}" for m, v in absorbed[:4])
+            + "".join(f"; {m} is a rigid link" for m in rigid)
+            + ("" if not spare else f"; its chains through the engine leave the engine block {min(spare):.3f} m "
+               "(the engine is a point)")
+            + ". Predictions keep the members' forces (no rate effects) and the peak stays at "
+            f"{table['peak_g'].min():.1f}-{table['peak_g'].max():.1f} g by construction (every crush member past its "
+            f"peak force at {fit['search']['speed_range_kmh'][0]:g} km/h). It cannot represent offset or oblique loading, "
+            "strain-rate effects, the occupant, or masses deforming (`lms.crashtests.fit.limitations`: all of it).")
 
 
 def springback_text():
@@ -209,8 +268,8 @@ def springback_text():
     return (f"The Camry {'meets' if met else 'misses'} its residual crush: the test's body reaches its rebound speed "
             f"at {sprung['separation_crush_m']:.3f} m of crush (the fitted car's at {model['separation_crush_m']:.3f} m), "
             f"already {_pct(sprung['separation_over_residual'] - 1, 0)} above the residual {sprung['residual_crush_m']:.3f} m; "
-            f"the last {sprung['after_separation_m']:.3f} m of springback came after, which the pulse does not see and "
-            "the model's set members do not do (`lms.crashtests.pulse.springback`).")
+            f"the last {sprung['after_separation_m']:.3f} m of springback came after, unseen by the pulse and not done "
+            "by the model's set members (`lms.crashtests.pulse.springback`).")
 
 
 def _wrap(text, width=100):

@@ -620,6 +620,7 @@ def _fit(args):
     if args.pulse is not None:
         test = read_pulse(args.pulse, mass_kg=args.mass, speed_kmh=args.speed, units=args.channel_units)
         channels = {"body": ("BODY X",)}
+        _stage(pulse_reading(test.metadata["PULSE"]))
     else:
         test = read_nhtsa(args.test)
         channels = None
@@ -767,6 +768,19 @@ def _predict(args):
     return 0
 
 
+def pulse_reading(pulse):
+    """One line on how a pulse file was read: its samples, its units (and whether inferred), its sign."""
+    from lms.crashtests.read import KMH_PER_MPS
+
+    units, dv = pulse["units"], pulse["delta_v_mps"]
+    how = (f"inferred from its velocity change ({dv[units]:.3g} m/s for an impact speed of "
+           f"{pulse['speed_kmh'] / KMH_PER_MPS:.3g} m/s; read as {'m/s2' if units == 'g' else 'g'} it would be "
+           f"{dv['m/s2' if units == 'g' else 'g']:.3g} m/s): --channel-units sets them"
+           if pulse["units_inferred"] else "as given")
+    return (f"read {pulse['file']}: {pulse['n_samples']} samples every {pulse['time_step_s'] * 1e3:.4g} ms; "
+            f"units {units}, {how}; {pulse['sign']}")
+
+
 def fit_table(found):
     """The text summary of `lms fit`: vehicle, parameters, bounds, ratings, terms, targets, metrics, constraints."""
     c = found.comparison
@@ -786,6 +800,8 @@ def fit_table(found):
                      f"{mm(vehicle['front_to_engine_m'])}, to firewall {mm(vehicle['front_to_firewall_m'])}; residual "
                      f"crush {', '.join(f'{1000 * v:.0f}' for v in vehicle['residual_crush_m']) or '–'} mm (average "
                      f"{mm(vehicle['residual_crush_average_m'])}, max {mm(vehicle['residual_crush_max_m'])})")
+    if found.test_info.get("pulse"):
+        lines.append(f"  pulse: {pulse_reading(found.test_info['pulse'])}")
     lines += [f"  masses [kg]: " + ", ".join(f"{m.id} {m.mass_kg:.1f}" for m in found.design.masses)
               + f"; V0 {found.design.v0_mps:.3f} m/s; gamma {found.design.gamma:.4f}",
               f"  {'member':<20}{'lambda':>8}{'L [m]':>8}{'p':>7}{'F_s [kN]':>10}{'|d|max/L':>10}{'absorbed':>10}"

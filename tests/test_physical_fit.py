@@ -91,6 +91,43 @@ def test_bounds_come_from_the_test_or_the_file(paper):
     assert set(with_test.p) == {m.id for m in paper.members if not m.two_way}
 
 
+def test_a_mass_depth_takes_its_room_from_the_chains_through_it(tmp_path, fwd):
+    # the engine is a point of the model; a depth_m row gives it room: the chains that pass through it
+    # (a member's front on it, the next member's rear) have that much less, the others keep theirs
+    vehicle = read_nhtsa(NHTSA_10146).vehicle  # 1.365 m to the firewall, 0.633 m to the engine
+    path = tmp_path / "bounds.csv"
+    path.write_text(bounds.PHYSICAL.read_text() + "depth_m,engine,,0.45,,an engine block\n")
+    resolved = bounds.read_bounds(path).resolve(fwd, vehicle)
+    limits = {(c.mass, c.members): (c.limit_m, c.room_m, c.through) for c in resolved.paths}
+    limit, room, through = limits[("body", ("firewall", "radiator"))]
+    assert (limit, room, through) == (pytest.approx(1.365 - 0.45, abs=1e-12), 1.365, ("engine",))
+    assert limits[("body", ("firewall", "engine_mount", "subframe_front"))][0] == pytest.approx(1.365 - 0.45)
+    assert limits[("body", ("rail",))] == (1.365, 1.365, ())
+    assert limits[("body", ("subframe_rear", "subframe_front"))] == (1.365, 1.365, ("subframe",))  # no depth for it
+    assert limits[("engine", ("radiator",))] == (0.633, 0.633, ())  # to the engine's front: not through it
+    table = resolved.to_pandas()
+    assert table.loc[table.parameter == "depth_m", ["applies_to", "high"]].values.tolist() == [["engine", 0.45]]
+    chain = table.loc[table.applies_to == "body: firewall - radiator"].iloc[0]
+    assert "less the engine's depth" in chain.source and chain.through == "engine"
+    assert table.loc[table.applies_to == "body: rail", "through"].item() == ""
+    # radiator 0.05 + 0.58 fits the engine's room, 0.633 m; with the firewall's 0.05 + 0.8 the chain
+    # spans 1.48 m against 1.365 - 0.45 = 0.915 m: both lengths scaled by (0.915 - 0.1) / 1.38
+    lengths = {m.id: 0.05 for m in fwd.members}
+    lengths.update(radiator=0.58, firewall=0.8)
+    clear = {m.id: 0.0 for m in fwd.members}
+    clear.update(radiator=0.05, firewall=0.05)
+    done = resolved.fit_paths(fwd, lengths, clear)
+    factor = (0.915 - 0.1) / 1.38
+    assert done["firewall"] == pytest.approx(0.8 * factor, rel=1e-12)
+    assert done["radiator"] == pytest.approx(0.58 * factor, rel=1e-12)
+    without = bounds.read_bounds().resolve(fwd, vehicle).fit_paths(fwd, lengths, clear)  # the engine a point
+    assert without["firewall"] == pytest.approx(0.8 * (1.365 - 0.1) / 1.38, rel=1e-12)
+    # a depth that leaves a chain no room is refused, naming it
+    path.write_text(bounds.PHYSICAL.read_text() + "depth_m,engine,,1.3,,too deep\n")
+    with pytest.raises(ProblemsError, match="plus the engine's depth, 1.3 m"):
+        bounds.read_bounds(path).resolve(fwd, vehicle)
+
+
 @pytest.mark.parametrize("row, expected", [
     ("stiffness,crush,1,2,,x", "row 2, column parameter: value 'stiffness'"),
     ("p,crush,0.2,0.1,,x", "row 2, column low: value '0.2': expected at most high = 0.1"),
@@ -99,6 +136,9 @@ def test_bounds_come_from_the_test_or_the_file(paper):
     ("path_length_m,body,,0.01,,x", "for the chain"),
     ("path_length_m,body,,nan,,x", "a finite number > 0"),
     ("path_length_m,body,,1.0,overhang,x", "column high_from: value 'overhang'"),
+    ("depth_m,engine,0.1,0.4,,x", "row 2, column low: value '0.1': expected blank (a depth is one value: high)"),
+    ("depth_m,bumper,,0.1,,x", "a moving mass of the design"),
+    ("depth_m,engine,,-0.2,,x", "column high: value '-0.2': expected a finite number > 0"),
 ])
 def test_a_bad_bounds_row_names_file_row_column_and_what_was_expected(tmp_path, paper, row, expected):
     path = tmp_path / "bounds.csv"
@@ -311,6 +351,11 @@ def test_topology_table_reports_each_fit(fwd):
     assert table.loc["fwd-transverse", "members"] == 6 and table.loc["paper", "members"] == 8
     assert table.loc["paper", "parameters_per_dof"] == pytest.approx(len(fits["paper"].parameters) / 3)
     assert table.loc["fwd-transverse", "residual_crush_m_measured"] == pytest.approx(0.455667, abs=1e-6)
+    # beside the measured residual crush, the model's permanent set (what the target holds), not its separation crush
+    held = fits["fwd-transverse"].comparison.terms.loc["residual_crush", "simulated"]
+    shown = table.loc["fwd-transverse", "residual_crush_m"]
+    assert np.isnan(shown) if held is None else shown == held
+    assert held is None or held != fits["fwd-transverse"].comparison.metrics["body"]["simulated"].separation_crush_m
     for name, found in fits.items():
         assert table.loc[name, "objective"] == found.objective
         assert table.loc[name, "body_iso18571"] == found.ratings["body"].overall
@@ -353,6 +398,25 @@ def test_a_pulse_file_that_is_not_two_numeric_columns_is_refused(capsys, tmp_pat
     flat.write_text("".join(f"{k * 1e-4:.6f},0.0\n" for k in range(-200, 1500)))
     assert cli.main(["fit", "--pulse", str(flat), "--mass", "1354", "--speed", "56.5"]) == 2
     assert "--channel-units" in capsys.readouterr().err
+
+
+def test_a_pulse_fit_says_how_the_units_were_read_so_a_speed_typo_shows(capsys):
+    # 5.65 km/h for 56.5: the velocity change of the g values is ten times the speed, of the same
+    # numbers read as m/s2 about once, so m/s2 is inferred; the user must see it before trusting the fit
+    typo = read_pulse(PULSE, mass_kg=1354, speed_kmh=5.65)
+    assert typo.metadata["PULSE"]["units"] == "m/s2" and typo.metadata["PULSE"]["units_inferred"]
+    assert cli.main(["fit", "--pulse", str(PULSE), "--mass", "1354", "--speed", "5.65", "--popsize", "1",
+                     "--maxiter", "1", "--t-end", "0.1", "--json"]) == 0
+    captured = capsys.readouterr()
+    said = captured.err.splitlines()[0]
+    dv_g = typo.metadata["PULSE"]["delta_v_mps"]["g"]
+    assert said.startswith("lms: read v02320tsv.078: ") and "units m/s2, inferred from its velocity change" in said
+    assert f"read as g it would be {dv_g:.3g} m/s" in said and "--channel-units" in said
+    pulse = json.loads(captured.out)["test"]["pulse"]
+    assert pulse["units"] == "m/s2" and pulse["units_inferred"] is True and pulse["speed_kmh"] == 5.65
+    # given, the units are said as given
+    given = read_pulse(PULSE, mass_kg=1354, speed_kmh=56.5, units="g").metadata["PULSE"]
+    assert "units g, as given;" in cli.pulse_reading(given)
 
 
 def test_predict_cli_reads_the_fits_laws_and_refuses_bad_speeds(tmp_path, capsys):
@@ -488,6 +552,34 @@ def test_the_camry_springback_says_why_the_residual_crush_is_missed(camry_refere
                for line in fit.limitations(older))
 
 
+def test_the_camry_limitations_say_the_room_left_to_its_engine_its_rigid_mount_and_its_flat_peak(
+        camry_reference, reference_predictions):
+    c, stated = camry_reference
+    summary = json.loads(lms.jsonout.dumps({**stated, **c.to_dict()}))
+    summary["predictions"] = predict.records(reference_predictions)
+    lines = fit.limitations(summary)
+    # the chain through the engine: the room less what its members and clearances span, by hand from the design
+    chain = ("firewall", "radiator")
+    span = sum(c.design.member(m).clearance_m + c.design.member(m).crush_length_m for m in chain)
+    room = read_nhtsa(NHTSA_10146).vehicle.front_to_firewall_m
+    rooms = next(line for line in lines if line.startswith("A chain's room"))
+    assert (f"the chain body: firewall - radiator passes the engine and spans {span:.3f} m of {room:.3f} m, "
+            f"leaving {room - span:.3f} m for the engine itself") in rooms
+    # with a depth row for the engine the chains through it are not said to leave it no room
+    with_depth = {**summary, "bounds": summary["bounds"] + [{"parameter": "depth_m", "applies_to": "engine"}]}
+    assert not any("for the engine itself" in line for line in fit.limitations(with_depth))
+    # the engine mount: its deflection is its largest deformation over the run
+    mount = c.result.members.loc["engine_mount"]
+    rigid = [line for line in lines if line.startswith("Acting as rigid links")]
+    if mount["max_deformation_m"] < fit.RIGID_DEFLECTION_M and mount["energy_fraction"] < fit.RIGID_ENERGY_FRACTION:
+        assert f"engine_mount (a mount) deflects at most {1000 * mount['max_deformation_m']:.1f} mm" in rigid[0]
+    else:
+        assert not rigid
+    peak = next(line for line in lines if line.startswith("The predicted peak"))
+    low, high = reference_predictions["peak_g"].min(), reference_predictions["peak_g"].max()
+    assert f"({low:.1f}–{high:.1f} g)" in peak and "past its peak force at 30 km/h" in peak
+
+
 def test_the_neon_has_no_springback_to_state(neon_reference):
     c, stated = neon_reference
     assert c.springback is None and stated["springback"] is None  # a pulse file: no residual crush
@@ -518,6 +610,16 @@ def test_predictions_of_the_reference_camry_over_30_to_70_kmh(reference_predicti
     assert steps["restitution"] <= predict.SMOOTH["restitution"] and steps["peak_relative"] <= predict.SMOOTH["peak_relative"]
     assert table["restitution"].iloc[-1] < table["restitution"].iloc[0]  # falls with speed over the range
     assert (table["restitution"] < 0.4).all()  # the pulse-only fit returned 0.76 at 40 km/h
+
+
+def test_the_committed_predictions_are_the_reference_camrys(reference_predictions):
+    # data/fits/nhtsa-10146/predictions.csv (the README's figure and numbers) is what lms predict gives today
+    committed = pd.read_csv(FITS / "nhtsa-10146" / "predictions.csv")
+    assert list(committed.columns) == list(reference_predictions.columns)
+    numbers = committed.select_dtypes("number").columns
+    np.testing.assert_allclose(committed[numbers], reference_predictions[numbers].astype(float), rtol=1e-6, atol=1e-9)
+    assert (committed["most_crushed"] == reference_predictions["most_crushed"]).all()
+    assert (FITS / "nhtsa-10146" / "predictions.png").stat().st_size > 10_000
 
 
 def test_predictions_of_the_reference_neon_are_smooth_by_the_issues_criterion(neon_reference):

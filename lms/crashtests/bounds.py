@@ -8,18 +8,21 @@ A bounds file is a CSV (``data/fit/bounds.csv`` by default)::
     crush_length_m,mount,0.01,0.10,,a mount ... deflects centimetres
     p,crush,0.02,0.20,,a crushed member is plastic ...
     path_length_m,body,,1.2,front_to_firewall_m,no chain of members from the barrier to the body ...
+    depth_m,engine,,0.40,,the engine block and transaxle case fill room fore and aft ...
 
 - ``parameter``: ``gamma`` (the tolerance factor), ``crush_length_m`` (a member's L [m]), ``p``
   (a member's elastic ratio: its peak force is reached at p L), ``clearance_m`` (a member's gap
-  before it takes load [m]; ``low`` may be 0) or ``path_length_m`` [m].
+  before it takes load [m]; ``low`` may be 0), ``path_length_m`` [m] or ``depth_m`` [m].
 - ``applies_to``: for a member parameter, ``all``, ``crush`` (the one-way members), ``mount``
   (the two-way ones) or a member id; a member id's row overrides a role's, a role's overrides
   ``all``. A member that no ``p`` row reaches keeps its start design's p (not fitted); a member
   that no ``crush_length_m`` row reaches keeps its L. For ``path_length_m``: the id of a mass
   -- every chain of members that joins that mass to the barrier, each member's rear to the next
   one's front, spans (clearances plus crush lengths) at most ``high``: a chain cannot close more
-  room than the car has. ``gamma`` takes ``all``.
-- ``low``, ``high``: the range; ``low`` = ``high`` fixes the value; ``low`` blank for a path.
+  room than the car has. ``depth_m``: the id of a moving mass and its fore-aft depth [m] -- a
+  lumped mass is a point, but a real engine block fills room: a chain that passes through the mass
+  (a member's front on it, another's rear) has that much less room. ``gamma`` takes ``all``.
+- ``low``, ``high``: the range; ``low`` = ``high`` fixes the value; ``low`` blank for a path or a depth.
 - ``high_from``: a quantity of the tested vehicle (`lms.crashtests.read.Vehicle`, e.g.
   ``front_to_firewall_m``) that replaces ``high`` when the test states it.
 - ``reason``: why; printed with the fit.
@@ -43,7 +46,9 @@ PHYSICAL = BOUNDS_DIR / "bounds.csv"
 LEGACY = BOUNDS_DIR / "bounds-legacy.csv"
 NAMED = {"physical": PHYSICAL, "legacy": LEGACY}
 COLUMNS = ("parameter", "applies_to", "low", "high", "high_from", "reason")
-PARAMETERS = ("gamma", "crush_length_m", "p", "clearance_m", "path_length_m")
+PARAMETERS = ("gamma", "crush_length_m", "p", "clearance_m", "path_length_m", "depth_m")
+# The parameters given by a mass id and an upper value alone (low blank).
+_OF_MASS = ("path_length_m", "depth_m")
 ROLES = ("all", "crush", "mount")
 # The vehicle quantities a bound may come from (attributes of lms.crashtests.read.Vehicle). [m]
 VEHICLE_QUANTITIES = ("front_to_firewall_m", "front_to_engine_m", "length_m", "wheelbase_m",
@@ -105,7 +110,7 @@ class Bounds:
         gamma = None
         per = {"crush_length_m": {}, "p": {}, "clearance_m": {}}
         rank = {"crush_length_m": {}, "p": {}, "clearance_m": {}}
-        paths = []
+        paths, depths = [], {}
         for b in self.rows:
             high, source = b.high, "bounds file"
             if b.high_from:
@@ -115,13 +120,14 @@ class Bounds:
             if b.parameter == "gamma":
                 gamma = (b.low, high, b.reason, source)
                 continue
-            if b.parameter == "path_length_m":
+            if b.parameter in _OF_MASS:
                 if b.applies_to not in masses:
                     problems.append(Problem(self.source, b.row, "applies_to", b.applies_to,
                                             f"a moving mass of the design ({', '.join(masses)})"))
-                    continue
-                for chain in chains(design, b.applies_to):
-                    paths.append(Chain(b.applies_to, chain, high, source, b.reason, b.row))
+                elif b.parameter == "depth_m":
+                    depths[b.applies_to] = (high, b.reason, source)
+                else:
+                    paths.append((b, high, source))  # its chains once every depth is read
                 continue
             if b.applies_to in ROLES:
                 targets = [m.id for m in design.members
@@ -139,16 +145,26 @@ class Bounds:
                     per[b.parameter][member] = (b.low, high, b.reason, source)
         if gamma is None:
             problems.append(Problem(self.source, None, "parameter", None, "a row for gamma (its range)"))
+        chained = []
+        for b, high, source in paths:
+            for chain in chains(design, b.applies_to):
+                # the masses the chain passes through: each member's front but the last's (at the barrier)
+                passed = tuple(dict.fromkeys(design.member(m).front for m in chain[:-1]))
+                chained.append(Chain(b.applies_to, chain, high - sum(depths[m][0] for m in passed if m in depths),
+                                     source, b.reason, b.row, high, passed))
         resolved = None
         if not problems:
-            resolved = Resolved(self.source, gamma, per["crush_length_m"], per["p"], tuple(paths), per["clearance_m"])
+            resolved = Resolved(self.source, gamma, per["crush_length_m"], per["p"], tuple(chained), per["clearance_m"],
+                                depths)
             for path in resolved.paths:
                 least = sum(resolved.clearance_floor(design, m) + resolved.length_floor(design, m)
                             for m in path.members)
                 if least > path.limit_m + _PATH_TOLERANCE_M:
-                    problems.append(Problem(self.source, path.row, "high", f"{path.limit_m:g}",
-                                            f"at least {least:.3f} m for the chain {' - '.join(path.members)} to "
-                                            f"the {path.mass} (its clearances and shortest lengths)"))
+                    less = "".join(f" plus the {m}'s depth, {depths[m][0]:g} m" for m in path.through if m in depths)
+                    problems.append(Problem(self.source, path.row, "high", f"{path.room_m:g}",
+                                            f"at least {least + path.room_m - path.limit_m:.3f} m for the chain "
+                                            f"{' - '.join(path.members)} to the {path.mass} (its clearances and "
+                                            f"shortest lengths{less})"))
         if problems:
             raise ProblemsError(self.source, problems)
         return resolved
@@ -156,7 +172,23 @@ class Bounds:
 
 @dataclasses.dataclass(frozen=True)
 class Chain:
-    """One chain of members from a mass to the barrier and the room it may span."""
+    """One chain of members from a mass to the barrier and the room it may span.
+
+    Attributes
+    ----------
+    mass : str
+    members : tuple of str
+        Rear to front.
+    limit_m : float
+        What the members' clearances and crush lengths may span: `room_m` less the depth of
+        every mass in `through` that has one. [m]
+    source, reason : str
+    row : int
+    room_m : float
+        The room of the chain's row (the file's high, or the test's quantity). [m]
+    through : tuple of str
+        The masses the chain passes through (a member's front on each, the next member's rear).
+    """
 
     mass: str
     members: tuple
@@ -164,6 +196,12 @@ class Chain:
     source: str
     reason: str
     row: int
+    room_m: float = None
+    through: tuple = ()
+
+    def __post_init__(self):
+        if self.room_m is None:
+            object.__setattr__(self, "room_m", self.limit_m)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -182,6 +220,8 @@ class Resolved:
     paths : tuple of Chain
     clearances : dict
         ``{member: (low, high, reason, source)}`` of the clearances fitted. [m]
+    depths : dict
+        ``{mass: (depth, reason, source)}``: the room a mass fills in the chains through it. [m]
     """
 
     source: str
@@ -190,6 +230,7 @@ class Resolved:
     p: dict
     paths: tuple
     clearances: dict = dataclasses.field(default_factory=dict)
+    depths: dict = dataclasses.field(default_factory=dict)
 
     def length_floor(self, design, member):
         """The shortest crush length [m] `member` may take: its lower bound if fitted, else the design's."""
@@ -292,21 +333,26 @@ class Resolved:
 
     def to_pandas(self, design=None):
         """Every bound, one row each: ``parameter``, ``applies_to``, ``low``, ``high``, ``source``,
-        ``reason``, and, given the fitted `design`, ``value`` and ``active`` (at a bound, within 1 %
-        of the range, or a chain within 1 mm of its room)."""
+        ``reason``, ``through`` (a chain's masses passed, comma-separated; None for the other rows)
+        and, given the fitted `design`, ``value`` and ``active`` (at a bound, within 1 % of the
+        range, or a chain within 1 mm of its room)."""
         rows = []
         g = self.gamma
-        rows.append(("gamma", "all", g[0], g[1], g[3], g[2], None if design is None else design.gamma))
+        rows.append(("gamma", "all", g[0], g[1], g[3], g[2], None if design is None else design.gamma, None))
         for name, table in (("crush_length_m", self.lengths), ("p", self.p), ("clearance_m", self.clearances)):
             for member, (low, high, reason, source) in table.items():
                 value = None if design is None else getattr(design.member(member), name)
-                rows.append((name, member, low, high, source, reason, value))
+                rows.append((name, member, low, high, source, reason, value, None))
+        for mass, (depth, reason, source) in self.depths.items():
+            rows.append(("depth_m", mass, depth, depth, source, reason, None if design is None else depth, None))
         for path in self.paths:
             value = None if design is None else sum(design.member(m).clearance_m + design.member(m).crush_length_m
                                                      for m in path.members)
+            less = "".join(f", less the {m}'s depth" for m in path.through if m in self.depths)
             rows.append(("path_length_m", f"{path.mass}: {' - '.join(path.members)}", None, path.limit_m,
-                         path.source, path.reason, value))
-        frame = pd.DataFrame(rows, columns=["parameter", "applies_to", "low", "high", "source", "reason", "value"])
+                         path.source + less, path.reason, value, ", ".join(path.through)))
+        frame = pd.DataFrame(rows, columns=["parameter", "applies_to", "low", "high", "source", "reason", "value",
+                                            "through"])
         if design is not None:
             frame["active"] = [_active(r.parameter, r.low, r.high, r.value) for r in frame.itertuples()]
         return frame
@@ -370,15 +416,16 @@ def read_bounds(path=PHYSICAL):
         if not applies:
             problems.append(Problem(str(path), r, "applies_to", applies, "all, crush, mount, a member id or a mass id"))
             continue
-        low = _number(path, r, "low", cells, problems, blank_ok=parameter == "path_length_m",
+        low = _number(path, r, "low", cells, problems, blank_ok=parameter in _OF_MASS,
                       zero_ok=parameter == "clearance_m")
         high = _number(path, r, "high", cells, problems)
         source = cells.get("high_from", "") or None
         if source is not None and source not in VEHICLE_QUANTITIES:
             problems.append(Problem(str(path), r, "high_from", source,
                                     f"blank or a vehicle quantity ({', '.join(VEHICLE_QUANTITIES)})"))
-        if parameter == "path_length_m" and low is not None:
-            problems.append(Problem(str(path), r, "low", cells["low"], "blank (a path has only an upper bound)"))
+        if parameter in _OF_MASS and low is not None:
+            problems.append(Problem(str(path), r, "low", cells["low"], "blank (a path has only an upper bound)"
+                                    if parameter == "path_length_m" else "blank (a depth is one value: high)"))
         if parameter == "gamma" and applies != "all":
             problems.append(Problem(str(path), r, "applies_to", applies, "all (gamma is one number)"))
         if parameter == "p" and high is not None and high > 1:

@@ -86,6 +86,8 @@ OBJECTIVES = {
 WEIGHTS = OBJECTIVES["pulses"]
 # How each whole-crash term's error is scaled: by the impact speed, or by its measured value.
 TERM_SCALES = {"delta_v": "v0", "dynamic_crush": "measured", "rebound": "v0", "residual_crush": "measured"}
+# A mount that absorbs under 0.1 % of E0 and deflects under 1 mm is said to act as a rigid link.
+RIGID_ENERGY_FRACTION, RIGID_DEFLECTION_M = 1e-3, 1e-3
 # What a fitted car is held to (issue 20): body rating at least, crush and residual relative, rebound absolute.
 TARGETS = {"body_iso18571": 0.80, "dynamic_crush_relative": 0.05, "rebound_mps": 0.5, "residual_crush_relative": 0.15}
 TOPOLOGIES = {"paper": (PAPER_DATASET, "normal"),
@@ -412,14 +414,17 @@ def topology_table(fits):
         ``parameters_per_dof`` (fitted parameters per moving mass), ``objective`` (J),
         ``body_iso18571``, ``engine_iso18571`` (NaN without an engine channel), the simulated
         ``delta_v_mps``, ``dynamic_crush_m``, ``rebound_mps``, ``residual_crush_m`` (the
-        separation crush) with their ``*_measured`` beside, and ``targets_met`` ("k of n").
+        permanent set, `permanent_set`; NaN without a residual crush to hold it to) with their
+        ``*_measured`` beside, and ``targets_met`` ("k of n").
     """
     rows = {}
     for label, found in fits.items():
         c = found.comparison
         body = c.metrics["body"]
         terms = c.terms if c.terms is not None else pd.DataFrame()
-        residual = terms.loc["residual_crush", "measured"] if "residual_crush" in terms.index else np.nan
+        has_residual = "residual_crush" in terms.index
+        residual = terms.loc["residual_crush", "measured"] if has_residual else np.nan
+        permanent = terms.loc["residual_crush", "simulated"] if has_residual else np.nan  # the permanent set
         targets = c.targets()
         dof = sum(not m.at_barrier for m in found.design.masses)
         rows[label] = {
@@ -432,7 +437,7 @@ def topology_table(fits):
             "dynamic_crush_m": body["simulated"].dynamic_crush_m,
             "dynamic_crush_m_measured": body["measured"].dynamic_crush_m,
             "rebound_mps": body["simulated"].rebound_mps, "rebound_mps_measured": body["measured"].rebound_mps,
-            "residual_crush_m": body["simulated"].separation_crush_m, "residual_crush_m_measured": residual,
+            "residual_crush_m": np.nan if permanent is None else permanent, "residual_crush_m_measured": residual,
             "targets_met": f"{sum(t['met'] for t in targets)} of {len(targets)}",
         }
     return pd.DataFrame.from_dict(rows, orient="index")
@@ -1214,6 +1219,8 @@ def fit_test(test, design=None, *, topology=None, bounds="physical", objective="
     vehicle = getattr(test, "vehicle", None)
     if vehicle is not None:
         info["vehicle"] = vehicle.to_dict()
+    if "PULSE" in (test.metadata or {}):  # a pulse file: how its units and sign were read, to be seen with the fit
+        info["pulse"] = dict(test.metadata["PULSE"])
     return FitResult(test.test_number, test.source, info, fitted, initial, parameters, pd.DataFrame(generations),
                      counter["evaluations"], counter["not_run"], float(found.fun), settings,
                      time.perf_counter() - started)
@@ -1358,11 +1365,35 @@ def limitations(summary):
                          "went on springing back after the body left it")
         out.append(said + (" For comparison: " + "; ".join(extra) + "." if extra else ""))
     members = summary["parameters"]["members"]
+    depths = {b["applies_to"] for b in summary.get("bounds", ()) if b["parameter"] == "depth_m"}
     ranked = sorted(members.items(), key=lambda kv: -kv[1].get("returned_energy_fraction", 0.0))
     out.append("Energy returned (a member's largest work less its last, share of E0): "
                + ", ".join(f"{m} {100 * v.get('returned_energy_fraction', 0.0):.1f} %" for m, v in ranked[:4])
                + "; absorbed: " + ", ".join(f"{m} {100 * v['energy_fraction']:.1f} %" for m, v in
                                            sorted(members.items(), key=lambda kv: -kv[1]["energy_fraction"])) + ".")
+    # a chain's room is shared with the masses it passes, which the model makes points (said of the chains to
+    # the body, through the whole front end: in one to the engine the subframe under it is not in series)
+    rooms = {}
+    for b in summary.get("bounds", ()):
+        if b["parameter"] != "path_length_m" or b.get("value") is None or not b["applies_to"].startswith("body:"):
+            continue
+        for mass in filter(None, (b.get("through") or "").split(", ")):
+            if mass not in depths and (mass not in rooms or b["high"] - b["value"] < rooms[mass][0]):
+                rooms[mass] = (b["high"] - b["value"], b)
+    if rooms:
+        out.append("A chain's room counts its members and clearances; the masses it passes are points: " + "; ".join(
+            f"the chain {b['applies_to']} passes the {mass} and spans {b['value']:.3f} m of {b['high']:.3f} m, "
+            f"leaving {left:.3f} m for the {mass} itself fore and aft" for mass, (left, b) in rooms.items())
+            + " (a depth_m row of the bounds gives a mass its room, `lms.crashtests.bounds`).")
+    # a mount that hardly moves is a rigid link: its two masses move as one, and its parameters are not identified
+    rigid = [(m, v) for m, v in members.items() if v.get("two_way") and v["energy_fraction"] < RIGID_ENERGY_FRACTION
+             and v["max_crush_ratio"] * v["crush_length_m"] < RIGID_DEFLECTION_M]
+    if rigid:
+        out.append("Acting as rigid links: " + "; ".join(
+            f"{m} (a mount) deflects at most {1000 * v['max_crush_ratio'] * v['crush_length_m']:.1f} mm under a "
+            f"steady force of {v['steady_force_N'] / 1e6:.2f} MN and absorbs {100 * v['energy_fraction']:.2f} % of E0"
+            for m, v in rigid) + ": the masses each joins move as one, so the fit identifies fewer parameters than it "
+            "counts (parameters per moving mass overstates it).")
     search = summary["search"]
     at_bound = [f"{b['parameter']} of {b['applies_to']} = {b['value']:.3g} (range "
                 f"{'' if b['low'] is None else format(b['low'], 'g')}–{b['high']:g})"
@@ -1391,6 +1422,14 @@ def limitations(summary):
                    "subframe go on vibrating on their mounts and the body's own rebound moves with the phase of that "
                    + (f"vibration (its restitution steps by up to {steps['body_restitution']:.3f} between adjacent "
                       f"speeds)." if "body_restitution" in steps else "vibration."))
+        checked = summary.get("search", {}).get("speed_range_kmh")
+        if checked:
+            peaks = table["peak_g"]
+            out.append(f"The predicted peak hardly moves with speed ({peaks.min():.1f}–{peaks.max():.1f} g) by "
+                       f"construction: the speed-range check holds every crush member past its peak force at "
+                       f"{checked[0]:g} km/h, so the peak is the sum of the plateau forces on the body over its mass; "
+                       "the late engagement (the engine reaching the firewall) that makes a real car's peak grow with "
+                       "speed is not in the fitted car.")
         past = [r for r in predictions if r["max_crush_ratio"] > 1.0 or r["beyond_length_energy_fraction"] > 0.01]
         if past:
             lo = min(r["speed_kmh"] for r in past)

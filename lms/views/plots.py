@@ -597,7 +597,7 @@ def predictions_plot(table, measured=None, title=None, axes=None):
     # (column, its label, a second column drawn dotted, its label, y label)
     panels = (("peak_g", "prediction", None, None, "peak body deceleration [g] (CFC 60)"),
               ("dynamic_crush_m", "largest (dynamic crush), prediction", "separation_crush_m",
-               "at separation (the permanent set), prediction", "body displacement [m]"),
+               "at separation (the body at its rebound speed), prediction", "body displacement [m]"),
               ("rebound_mps", "body (as its accelerometer gives it), prediction", "car_rebound_mps",
                "car's centre of mass, prediction", "rebound speed [m/s]"),
               ("restitution", "car (centre of mass), prediction", "body_restitution", "body alone, prediction",
