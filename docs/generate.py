@@ -155,16 +155,23 @@ def fit_row(name, fit):
     if body_target is not None and body_target["met"]:
         body = f"**{body}**"
     engine = f"{iso['engine']['overall']:.3f}" if "engine" in iso else "–"
-    rebound = f"{t['rebound']['simulated']:.2f} / {t['rebound']['measured']:.2f}"
-    rebound_target = next((v for k, v in targets.items() if k.startswith("rebound within")), None)
-    if rebound_target is not None and not rebound_target["met"]:
-        tolerance = float(re.search(r"within ([\d.]+)", rebound_target["target"])[1])
-        rebound += f" (**missed** by {rebound_target['off_by'] - tolerance:.2f} past {tolerance:g})"
+
+    def missed(text, prefix):  # a target missed, marked in its cell with how far
+        target = next((v for k, v in targets.items() if k.startswith(prefix)), None)
+        if target is None or target["met"]:
+            return text
+        tolerance = float(re.search(r"within ([\d.]+)", target["target"])[1])
+        if target["target"].endswith("%"):
+            return text + f" (**missed**: {100 * target['off_by']:.0f} % off, {tolerance:g} % allowed)"
+        return text + f" (**missed** by {target['off_by'] - tolerance:.2f} past {tolerance:g})"
+
+    rebound = missed(f"{t['rebound']['simulated']:.2f} / {t['rebound']['measured']:.2f}", "rebound within")
     if "residual_crush" in t:
-        residual = f"{t['residual_crush']['simulated']:.3f} / {t['residual_crush']['measured']:.3f}"
+        residual = missed(f"{t['residual_crush']['simulated']:.3f} / {t['residual_crush']['measured']:.3f}",
+                          "residual crush within")
     else:
         residual = "– (no EV5)"
-    crush = f"{t['dynamic_crush']['simulated']:.3f} / {t['dynamic_crush']['measured']:.3f}"
+    crush = missed(f"{t['dynamic_crush']['simulated']:.3f} / {t['dynamic_crush']['measured']:.3f}", "dynamic crush within")
     size = f"{len(fit['parameters']['members'])} / {fit['search']['parameters_per_dof']:.2f}"
     return [FIT_LABELS.get(name, name), fit["search"]["topology"], body, engine, crush, rebound, residual, size]
 
@@ -233,28 +240,28 @@ def predictions_figure(name=PREDICTED):
 def limitations_text(name=PREDICTED):
     """The README's short limitations: energy returned and absorbed, rigid links, what the predictions
     rest on, what the model cannot represent (``lms.crashtests.fit.limitations`` says it in full)."""
-    from lms.crashtests.fit import RIGID_DEFLECTION_M, RIGID_ENERGY_FRACTION
+    from lms.crashtests.fit import FLAT_PEAK, rigid_links, room_left
 
     fit = reference_fits()[name]
     members = fit["parameters"]["members"]
     returned = sorted(members.items(), key=lambda kv: -kv[1]["returned_energy_fraction"])
     absorbed = sorted(members.items(), key=lambda kv: -kv[1]["energy_fraction"])
-    rigid = [m for m, v in members.items() if v["two_way"] and v["energy_fraction"] < RIGID_ENERGY_FRACTION
-             and v["max_crush_ratio"] * v["crush_length_m"] < RIGID_DEFLECTION_M]
-    # the room the body's chains through the engine leave it (the model's engine is a point)
-    spare = [b["high"] - b["value"] for b in fit["bounds"] if b["parameter"] == "path_length_m"
-             and b["applies_to"].startswith("body:") and "engine" in (b.get("through") or "").split(", ")]
+    rigid = rigid_links(members)
+    engine = room_left(fit).get("engine")  # the room the body's chains leave the engine block (a point)
     table = reference_predictions(name)
+    low, high = table["peak_g"].min(), table["peak_g"].max()
     return (f"What the {FIT_LABELS[name]} rests on: its members give back "
             + ", ".join(f"{m} {_pct(v['returned_energy_fraction'])}" for m, v in returned[:3])
             + " of E0 and absorb " + ", ".join(f"{m} {_pct(v['energy_fraction'], 0)}" for m, v in absorbed[:4])
             + "".join(f"; {m} is a rigid link" for m in rigid)
-            + ("" if not spare else f"; its chains through the engine leave the engine block {min(spare):.3f} m "
+            + ("" if engine is None else f"; behind the engine its members leave the engine block {engine[0]:.3f} m "
                "(the engine is a point)")
-            + ". Predictions keep the members' forces (no rate effects) and the peak stays at "
-            f"{table['peak_g'].min():.1f}-{table['peak_g'].max():.1f} g by construction (every crush member past its "
-            f"peak force at {fit['search']['speed_range_kmh'][0]:g} km/h). It cannot represent offset or oblique loading, "
-            "strain-rate effects, the occupant, or masses deforming (`lms.crashtests.fit.limitations`: all of it).")
+            + ". Predictions keep the members' forces (no rate effects) and the peak "
+            + (f"stays at {low:.1f}-{high:.1f} g by construction (every crush member past its peak force at "
+               f"{fit['search']['speed_range_kmh'][0]:g} km/h)" if high <= (1 + FLAT_PEAK) * low else
+               f"goes {low:.1f}-{high:.1f} g")
+            + ". It cannot represent offset or oblique loading, strain-rate effects, the occupant, or masses "
+            "deforming (`lms.crashtests.fit.limitations`: all of it).")
 
 
 def springback_text():
@@ -360,7 +367,7 @@ def substitutions(results=None):
             "pred_speeds": f"{speeds.min():g}–{speeds.max():g} km/h"}
     fits = reference_fits()
     for name, fit in fits.items():
-        key = name.replace("nhtsa-", "fit")
+        key = name.replace("nhtsa-", "fit").replace("-", "_")  # fit10146, fit10146_paper, ...
         body = fit["metrics"]["body"]["measured"]
         out |= {f"{key}_body_iso": f"{fit['iso18571']['body']['overall']:.3f}",
                 f"{key}_peak": f"{body['peak_g']:.2f} g", f"{key}_peak_time": f"{1000 * body['peak_time_s']:.1f} ms",

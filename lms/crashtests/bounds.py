@@ -19,9 +19,12 @@ A bounds file is a CSV (``data/fit/bounds.csv`` by default)::
   that no ``crush_length_m`` row reaches keeps its L. For ``path_length_m``: the id of a mass
   -- every chain of members that joins that mass to the barrier, each member's rear to the next
   one's front, spans (clearances plus crush lengths) at most ``high``: a chain cannot close more
-  room than the car has. ``depth_m``: the id of a moving mass and its fore-aft depth [m] -- a
-  lumped mass is a point, but a real engine block fills room: a chain that passes through the mass
-  (a member's front on it, another's rear) has that much less room. ``gamma`` takes ``all``.
+  room than the car has; where a chain passes through a mass that has its own row (the engine,
+  whose room ends at its front), the members behind that mass span at most the difference of the
+  two rooms. ``depth_m``: the id of a moving mass and its fore-aft depth [m] -- a lumped mass is a
+  point, but a real engine block fills room: a chain that passes through the mass between two
+  one-way members has that much less room (a mount beside it does not put it in series).
+  ``gamma`` takes ``all``.
 - ``low``, ``high``: the range; ``low`` = ``high`` fixes the value; ``low`` blank for a path or a depth.
 - ``high_from``: a quantity of the tested vehicle (`lms.crashtests.read.Vehicle`, e.g.
   ``front_to_firewall_m``) that replaces ``high`` when the test states it.
@@ -68,6 +71,7 @@ class Bound:
     high_from: str | None
     reason: str
     row: int
+    file: str | None = None  # the file the row is in (a topology's bounds add a second file's rows)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -110,7 +114,7 @@ class Bounds:
         gamma = None
         per = {"crush_length_m": {}, "p": {}, "clearance_m": {}}
         rank = {"crush_length_m": {}, "p": {}, "clearance_m": {}}
-        paths, depths = [], {}
+        paths, depths, depth_rows = [], {}, {}
         for b in self.rows:
             high, source = b.high, "bounds file"
             if b.high_from:
@@ -122,10 +126,11 @@ class Bounds:
                 continue
             if b.parameter in _OF_MASS:
                 if b.applies_to not in masses:
-                    problems.append(Problem(self.source, b.row, "applies_to", b.applies_to,
+                    problems.append(Problem(b.file or self.source, b.row, "applies_to", b.applies_to,
                                             f"a moving mass of the design ({', '.join(masses)})"))
                 elif b.parameter == "depth_m":
                     depths[b.applies_to] = (high, b.reason, source)
+                    depth_rows[b.applies_to] = b
                 else:
                     paths.append((b, high, source))  # its chains once every depth is read
                 continue
@@ -136,7 +141,7 @@ class Bounds:
             elif b.applies_to in ids:
                 targets, level = [b.applies_to], 2
             else:
-                problems.append(Problem(self.source, b.row, "applies_to", b.applies_to,
+                problems.append(Problem(b.file or self.source, b.row, "applies_to", b.applies_to,
                                         f"all, crush, mount or a member of the design ({', '.join(ids)})"))
                 continue
             for member in targets:
@@ -146,12 +151,30 @@ class Bounds:
         if gamma is None:
             problems.append(Problem(self.source, None, "parameter", None, "a row for gamma (its range)"))
         chained = []
+        rooms = {b.applies_to: (high, source) for b, high, source in paths}  # the room ahead of each mass
         for b, high, source in paths:
             for chain in chains(design, b.applies_to):
-                # the masses the chain passes through: each member's front but the last's (at the barrier)
-                passed = tuple(dict.fromkeys(design.member(m).front for m in chain[:-1]))
-                chained.append(Chain(b.applies_to, chain, high - sum(depths[m][0] for m in passed if m in depths),
-                                     source, b.reason, b.row, high, passed))
+                series = in_series(design, chain)
+                chained.append(Chain(b.applies_to, chain, high - sum(depths[m][0] for m in series if m in depths),
+                                     source, b.reason, b.row, high, series))
+                # behind a mass whose own room the bounds give, the members have what lies between the two
+                # fronts, less the mass's depth
+                for k, member in enumerate(chain[:-1]):
+                    mass = design.member(member).front
+                    if mass not in series or mass not in rooms:
+                        continue
+                    behind = chain[:k + 1]
+                    inner = in_series(design, behind)
+                    room = high - rooms[mass][0]
+                    chained.append(Chain(b.applies_to, behind,
+                                         room - sum(depths[m][0] for m in (*inner, mass) if m in depths),
+                                         f"{source} less {rooms[mass][1]}", b.reason, b.row, room, inner, mass))
+        passed = {m for c in chained for m in (*c.through, *filter(None, [c.behind]))}
+        for mass, b in depth_rows.items():
+            if mass not in passed:
+                problems.append(Problem(b.file or self.source, b.row, "applies_to", mass,
+                                        "a mass that a chain passes through between one-way members ("
+                                        + (", ".join(sorted(passed)) or "none in this design") + ")"))
         resolved = None
         if not problems:
             resolved = Resolved(self.source, gamma, per["crush_length_m"], per["p"], tuple(chained), per["clearance_m"],
@@ -159,12 +182,22 @@ class Bounds:
             for path in resolved.paths:
                 least = sum(resolved.clearance_floor(design, m) + resolved.length_floor(design, m)
                             for m in path.members)
-                if least > path.limit_m + _PATH_TOLERANCE_M:
-                    less = "".join(f" plus the {m}'s depth, {depths[m][0]:g} m" for m in path.through if m in depths)
-                    problems.append(Problem(self.source, path.row, "high", f"{path.room_m:g}",
-                                            f"at least {least + path.room_m - path.limit_m:.3f} m for the chain "
-                                            f"{' - '.join(path.members)} to the {path.mass} (its clearances and "
-                                            f"shortest lengths{less})"))
+                if least <= path.limit_m + _PATH_TOLERANCE_M:
+                    continue
+                what = (f"the chain {' - '.join(path.members)} to the {path.mass}"
+                        + ("" if path.behind is None else f" behind the {path.behind}"))
+                deep = [m for m in (*path.through, *filter(None, [path.behind])) if m in depths]
+                if deep:  # the depth leaves the chain no room: its row is the one to change
+                    d = depth_rows[deep[0]]
+                    problems.append(Problem(d.file or self.source, d.row, "high", f"{d.high:g}",
+                                            f"at most {max(0.0, d.high - (least - path.limit_m)):.3f} m: {what} "
+                                            f"needs {least:.3f} m of its {path.room_m:g} m (its clearances and "
+                                            f"shortest lengths) and the {' and '.join(deep)} {'fill' if len(deep) > 1 else 'fills'} the rest"))
+                else:
+                    row = next((b for b, _, _ in paths if b.row == path.row), None)
+                    problems.append(Problem((row.file if row else None) or self.source, path.row, "high",
+                                            f"{path.room_m:g}", f"at least {least:.3f} m for {what} (its "
+                                            "clearances and shortest lengths)"))
         if problems:
             raise ProblemsError(self.source, problems)
         return resolved
@@ -187,7 +220,11 @@ class Chain:
     room_m : float
         The room of the chain's row (the file's high, or the test's quantity). [m]
     through : tuple of str
-        The masses the chain passes through (a member's front on each, the next member's rear).
+        The masses the chain passes through in series: a one-way member's front on each, the next
+        one-way member's rear (a mount beside a mass does not put it in series).
+    behind : str or None
+        For the part of a chain behind a mass whose own room the bounds give: that mass (the
+        chain's room is then what lies between the two fronts).
     """
 
     mass: str
@@ -198,6 +235,7 @@ class Chain:
     row: int
     room_m: float = None
     through: tuple = ()
+    behind: str = None
 
     def __post_init__(self):
         if self.room_m is None:
@@ -333,26 +371,29 @@ class Resolved:
 
     def to_pandas(self, design=None):
         """Every bound, one row each: ``parameter``, ``applies_to``, ``low``, ``high``, ``source``,
-        ``reason``, ``through`` (a chain's masses passed, comma-separated; None for the other rows)
-        and, given the fitted `design`, ``value`` and ``active`` (at a bound, within 1 % of the
+        ``reason``, ``through`` (a chain's masses passed in series, comma-separated; None for the
+        other rows), ``behind`` (`Chain.behind`) and, given the fitted `design`, ``value`` and ``active`` (at a bound, within 1 % of the
         range, or a chain within 1 mm of its room)."""
         rows = []
         g = self.gamma
-        rows.append(("gamma", "all", g[0], g[1], g[3], g[2], None if design is None else design.gamma, None))
+        rows.append(("gamma", "all", g[0], g[1], g[3], g[2], None if design is None else design.gamma, None, None))
         for name, table in (("crush_length_m", self.lengths), ("p", self.p), ("clearance_m", self.clearances)):
             for member, (low, high, reason, source) in table.items():
                 value = None if design is None else getattr(design.member(member), name)
-                rows.append((name, member, low, high, source, reason, value, None))
+                rows.append((name, member, low, high, source, reason, value, None, None))
         for mass, (depth, reason, source) in self.depths.items():
-            rows.append(("depth_m", mass, depth, depth, source, reason, None if design is None else depth, None))
+            rows.append(("depth_m", mass, depth, depth, source, reason, None if design is None else depth, None, None))
         for path in self.paths:
             value = None if design is None else sum(design.member(m).clearance_m + design.member(m).crush_length_m
                                                      for m in path.members)
-            less = "".join(f", less the {m}'s depth" for m in path.through if m in self.depths)
-            rows.append(("path_length_m", f"{path.mass}: {' - '.join(path.members)}", None, path.limit_m,
-                         path.source + less, path.reason, value, ", ".join(path.through)))
+            less = "".join(f", less the {m}'s depth" for m in (*path.through, *filter(None, [path.behind]))
+                           if m in self.depths)
+            label = f"{path.mass}: {' - '.join(path.members)}" + ("" if path.behind is None else
+                                                                   f" (behind the {path.behind})")
+            rows.append(("path_length_m", label, None, path.limit_m, path.source + less, path.reason, value,
+                         ", ".join(path.through), path.behind))
         frame = pd.DataFrame(rows, columns=["parameter", "applies_to", "low", "high", "source", "reason", "value",
-                                            "through"])
+                                            "through", "behind"])
         if design is not None:
             frame["active"] = [_active(r.parameter, r.low, r.high, r.value) for r in frame.itertuples()]
         return frame
@@ -365,6 +406,17 @@ def _active(parameter, low, high, value):
         return True  # fixed
     span = high - low
     return bool(min(value - low, high - value) <= 0.01 * span)
+
+
+def in_series(design, chain):
+    """The masses a chain (member ids, rear to front) passes through between two one-way members.
+
+    A mass joined to the chain's next member by a mount (a two-way member) sits beside it, not in
+    series: the subframe under a transverse engine, for one.
+    """
+    members = [design.member(m) for m in chain]
+    return tuple(dict.fromkeys(rear.front for rear, front in zip(members, members[1:])
+                               if not rear.two_way and not front.two_way))
 
 
 def chains(design, mass_id):
@@ -423,6 +475,8 @@ def read_bounds(path=PHYSICAL):
         if source is not None and source not in VEHICLE_QUANTITIES:
             problems.append(Problem(str(path), r, "high_from", source,
                                     f"blank or a vehicle quantity ({', '.join(VEHICLE_QUANTITIES)})"))
+        if parameter == "depth_m" and source is not None:
+            problems.append(Problem(str(path), r, "high_from", source, "blank (a depth is the file's value)"))
         if parameter in _OF_MASS and low is not None:
             problems.append(Problem(str(path), r, "low", cells["low"], "blank (a path has only an upper bound)"
                                     if parameter == "path_length_m" else "blank (a depth is one value: high)"))
@@ -435,7 +489,7 @@ def read_bounds(path=PHYSICAL):
         if any((b.parameter, b.applies_to) == (parameter, applies) for b in out):
             problems.append(Problem(str(path), r, "applies_to", applies,
                                     f"one row for {parameter} of {applies} (an earlier row has it)"))
-        out.append(Bound(parameter, applies, low, high, source, cells.get("reason", ""), r))
+        out.append(Bound(parameter, applies, low, high, source, cells.get("reason", ""), r, str(path)))
     if problems:
         raise ProblemsError(str(path), problems)
     return Bounds(str(path), tuple(out))

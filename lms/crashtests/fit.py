@@ -72,8 +72,8 @@ CHANNELS = {"body": ("LEFT REAR SEAT CROSSMEMBER X", "RIGHT REAR SEAT CROSSMEMBE
 # flight after the car left the barrier it falls where the window ends), and the model's permanent
 # set (`permanent_set`, one elastic slope under p <= 0.2) cannot spring back what a real front end
 # does, so a term would trade the rebound for it. The engine's weight, half the body's, was chosen
-# among three, each fitted to test 10146 (seed 0, on an AMD EPYC; the targets of issue 20 are not
-# held out, and a search's path depends on the CPU): at 0.25 the engine pulse rated 0.606 (under the
+# among three, each fitted to test 10146 (seed 0, on an AMD EPYC, under the bounds before the one
+# behind the engine; the targets of issue 20 are not held out, and a search's path depends on the CPU): at 0.25 the engine pulse rated 0.606 (under the
 # pulse-only fit's 0.62) and the predictions' restitution rose 0.044 over 31-37 km/h (0.02 allowed);
 # at 0.5 body 0.806, engine 0.697, rebound 3.01 m/s against 2.61 (0.40 of the 0.5 allowed) and a rise
 # of 0.010; at 0.75 body 0.811, engine 0.744, rebound 2.69, but a rise of 0.022. 0.5 is the one of the
@@ -88,6 +88,8 @@ WEIGHTS = OBJECTIVES["pulses"]
 TERM_SCALES = {"delta_v": "v0", "dynamic_crush": "measured", "rebound": "v0", "residual_crush": "measured"}
 # A mount that absorbs under 0.1 % of E0 and deflects under 1 mm is said to act as a rigid link.
 RIGID_ENERGY_FRACTION, RIGID_DEFLECTION_M = 1e-3, 1e-3
+# Predicted peaks within 10 % of each other over the range are said not to move with speed.
+FLAT_PEAK = 0.10
 # What a fitted car is held to (issue 20): body rating at least, crush and residual relative, rebound absolute.
 TARGETS = {"body_iso18571": 0.80, "dynamic_crush_relative": 0.05, "rebound_mps": 0.5, "residual_crush_relative": 0.15}
 TOPOLOGIES = {"paper": (PAPER_DATASET, "normal"),
@@ -1288,6 +1290,52 @@ NEAR_BOUND = 0.01  # a parameter within 1 % of its range from a bound is "at" it
 NEAR_LENGTH = 0.9  # a member crushed past 90 % of its length is close to its limit
 
 
+def room_left(summary):
+    """How much room a fitted car's chains to the body leave each mass they pass, where the bounds
+    give the mass no depth (``depth_m``): the model's masses are points.
+
+    Parameters
+    ----------
+    summary : dict
+        `FitResult.to_dict` (or its ``fit.json``), whose ``bounds`` rows carry ``through`` and
+        ``behind`` (`lms.crashtests.bounds.Resolved.to_pandas`).
+
+    Returns
+    -------
+    dict
+        ``{mass: (room [m], bounds row)}``: the room of the chain with the least to spare. A chain
+        behind the mass (between its front and the end of the body's room) is preferred to a whole
+        chain through it, whose room also holds the members ahead of the mass.
+    """
+    rows = [b for b in summary.get("bounds", ()) if b["parameter"] == "path_length_m"
+            and b.get("value") is not None and b["applies_to"].startswith("body:")]
+    depths = {b["applies_to"] for b in summary.get("bounds", ()) if b["parameter"] == "depth_m"}
+    found = {}
+    for behind in (False, True):  # the rows behind a mass replace the whole chains through it
+        best = {}
+        for b in (b for b in rows if bool(b.get("behind")) == behind):
+            for mass in [b["behind"]] if behind else [m for m in (b.get("through") or "").split(", ") if m]:
+                room = b["high"] - b["value"]
+                if mass not in depths and (mass not in best or room < best[mass][0]):
+                    best[mass] = (room, b)
+        found.update(best)
+    return found
+
+
+def rigid_links(members):
+    """The mounts of a fitted car that hardly move: ``{member: (largest deflection [m], stiffness
+    [N/m], largest force [N])}`` of the two-way members that absorb under `RIGID_ENERGY_FRACTION`
+    of E0 and deflect under `RIGID_DEFLECTION_M` (``members``: ``parameters.members`` of a fit's
+    summary). The force is the elastic line's at the largest deflection, at most the peak force."""
+    out = {}
+    for m, v in members.items():
+        deflection = v["max_crush_ratio"] * v["crush_length_m"]
+        if v.get("two_way") and v["energy_fraction"] < RIGID_ENERGY_FRACTION and deflection < RIGID_DEFLECTION_M:
+            stiffness = v["peak_force_N"] / v["elastic_range_m"]
+            out[m] = (deflection, stiffness, min(stiffness * deflection, v["peak_force_N"]))
+    return out
+
+
 def limitations(summary):
     """What a fit reaches and what limits it, in sentences drawn from its numbers.
 
@@ -1365,35 +1413,26 @@ def limitations(summary):
                          "went on springing back after the body left it")
         out.append(said + (" For comparison: " + "; ".join(extra) + "." if extra else ""))
     members = summary["parameters"]["members"]
-    depths = {b["applies_to"] for b in summary.get("bounds", ()) if b["parameter"] == "depth_m"}
     ranked = sorted(members.items(), key=lambda kv: -kv[1].get("returned_energy_fraction", 0.0))
     out.append("Energy returned (a member's largest work less its last, share of E0): "
                + ", ".join(f"{m} {100 * v.get('returned_energy_fraction', 0.0):.1f} %" for m, v in ranked[:4])
                + "; absorbed: " + ", ".join(f"{m} {100 * v['energy_fraction']:.1f} %" for m, v in
                                            sorted(members.items(), key=lambda kv: -kv[1]["energy_fraction"])) + ".")
-    # a chain's room is shared with the masses it passes, which the model makes points (said of the chains to
-    # the body, through the whole front end: in one to the engine the subframe under it is not in series)
-    rooms = {}
-    for b in summary.get("bounds", ()):
-        if b["parameter"] != "path_length_m" or b.get("value") is None or not b["applies_to"].startswith("body:"):
-            continue
-        for mass in filter(None, (b.get("through") or "").split(", ")):
-            if mass not in depths and (mass not in rooms or b["high"] - b["value"] < rooms[mass][0]):
-                rooms[mass] = (b["high"] - b["value"], b)
-    if rooms:
+    left = room_left(summary)
+    if left:
         out.append("A chain's room counts its members and clearances; the masses it passes are points: " + "; ".join(
-            f"the chain {b['applies_to']} passes the {mass} and spans {b['value']:.3f} m of {b['high']:.3f} m, "
-            f"leaving {left:.3f} m for the {mass} itself fore and aft" for mass, (left, b) in rooms.items())
+            f"the chain {b['applies_to']} spans {b['value']:.3f} m of {b['high']:.3f} m"
+            + (f" ({b['source']})" if b.get("behind") else f", through the {mass}")
+            + f", leaving {room:.3f} m for the {mass} itself fore and aft" for mass, (room, b) in left.items())
             + " (a depth_m row of the bounds gives a mass its room, `lms.crashtests.bounds`).")
     # a mount that hardly moves is a rigid link: its two masses move as one, and its parameters are not identified
-    rigid = [(m, v) for m, v in members.items() if v.get("two_way") and v["energy_fraction"] < RIGID_ENERGY_FRACTION
-             and v["max_crush_ratio"] * v["crush_length_m"] < RIGID_DEFLECTION_M]
+    rigid = rigid_links(members)
     if rigid:
         out.append("Acting as rigid links: " + "; ".join(
-            f"{m} (a mount) deflects at most {1000 * v['max_crush_ratio'] * v['crush_length_m']:.1f} mm under a "
-            f"steady force of {v['steady_force_N'] / 1e6:.2f} MN and absorbs {100 * v['energy_fraction']:.2f} % of E0"
-            for m, v in rigid) + ": the masses each joins move as one, so the fit identifies fewer parameters than it "
-            "counts (parameters per moving mass overstates it).")
+            f"{m} (a mount) deflects at most {1000 * d:.1f} mm (stiffness {k / 1e6:.0f} MN/m: about {f / 1e3:.0f} kN "
+            f"at most) and absorbs {100 * members[m]['energy_fraction']:.2f} % of E0" for m, (d, k, f) in rigid.items())
+            + ": the masses each joins move as one, so the fit identifies fewer parameters than it counts (parameters "
+            "per moving mass overstates it).")
     search = summary["search"]
     at_bound = [f"{b['parameter']} of {b['applies_to']} = {b['value']:.3g} (range "
                 f"{'' if b['low'] is None else format(b['low'], 'g')}–{b['high']:g})"
@@ -1423,13 +1462,18 @@ def limitations(summary):
                    + (f"vibration (its restitution steps by up to {steps['body_restitution']:.3f} between adjacent "
                       f"speeds)." if "body_restitution" in steps else "vibration."))
         checked = summary.get("search", {}).get("speed_range_kmh")
-        if checked:
-            peaks = table["peak_g"]
+        peaks = table["peak_g"]
+        if checked and peaks.max() <= (1 + FLAT_PEAK) * peaks.min():
             out.append(f"The predicted peak hardly moves with speed ({peaks.min():.1f}–{peaks.max():.1f} g) by "
                        f"construction: the speed-range check holds every crush member past its peak force at "
                        f"{checked[0]:g} km/h, so the peak is the sum of the plateau forces on the body over its mass; "
                        "the late engagement (the engine reaching the firewall) that makes a real car's peak grow with "
                        "speed is not in the fitted car.")
+        else:
+            low, high = table.loc[table["speed_kmh"].idxmin()], table.loc[table["speed_kmh"].idxmax()]
+            out.append(f"The predicted peak goes from {low['peak_g']:.1f} g at {low['speed_kmh']:g} km/h to "
+                       f"{high['peak_g']:.1f} g at {high['speed_kmh']:g} km/h ({peaks.min():.1f}–{peaks.max():.1f} g "
+                       "over the range).")
         past = [r for r in predictions if r["max_crush_ratio"] > 1.0 or r["beyond_length_energy_fraction"] > 0.01]
         if past:
             lo = min(r["speed_kmh"] for r in past)
