@@ -240,7 +240,7 @@ def predictions_figure(name=PREDICTED):
 def limitations_text(name=PREDICTED):
     """The README's short limitations: energy returned and absorbed, rigid links, what the predictions
     rest on, what the model cannot represent (``lms.crashtests.fit.limitations`` says it in full)."""
-    from lms.crashtests.fit import FLAT_PEAK, rigid_links, room_left
+    from lms.crashtests.fit import flat_peak, rigid_links, room_left
 
     fit = reference_fits()[name]
     members = fit["parameters"]["members"]
@@ -258,7 +258,7 @@ def limitations_text(name=PREDICTED):
                "(the engine is a point)")
             + ". Predictions keep the members' forces (no rate effects) and the peak "
             + (f"stays at {low:.1f}-{high:.1f} g by construction (every crush member past its peak force at "
-               f"{fit['search']['speed_range_kmh'][0]:g} km/h)" if high <= (1 + FLAT_PEAK) * low else
+               f"{fit['search']['speed_range_kmh'][0]:g} km/h)" if flat_peak(table) else
                f"goes {low:.1f}-{high:.1f} g")
             + ". It cannot represent offset or oblique loading, strain-rate effects, the occupant, or masses "
             "deforming (`lms.crashtests.fit.limitations`: all of it).")
@@ -365,6 +365,11 @@ def substitutions(results=None):
             "pred_body_restitution_step": f"{steps['body_restitution']:.3f}",
             "pred_smooth": "smooth" if steps["smooth"] else "not smooth",
             "pred_speeds": f"{speeds.min():g}–{speeds.max():g} km/h"}
+    from lms.crashtests.bounds import PHYSICAL, read_bounds
+
+    rooms = {b.applies_to: b.high for b in read_bounds(PHYSICAL).rows if b.parameter == "path_length_m"}
+    out |= {"room_body_default": f"{rooms['body']:g} m", "room_engine_default": f"{rooms['engine']:g} m",
+            "room_behind_engine_default": f"{rooms['body'] - rooms['engine']:.2g} m"}  # where a test states none
     fits = reference_fits()
     for name, fit in fits.items():
         key = name.replace("nhtsa-", "fit").replace("-", "_")  # fit10146, fit10146_paper, ...

@@ -136,6 +136,14 @@ def test_bias_is_the_mean_of_the_pre_zero_samples():
 
 # --- metrics against closed forms -------------------------------------------------------------------------
 
+def _square_pulse(a):
+    """A deceleration a [m/s^2] from t = 0 to 0.22 s at 10 kHz, the step's sample the mean of both sides."""
+    t = np.arange(3001) * 1e-4
+    decel = np.where(np.arange(3001) < 2200, a, 0.0)
+    decel[2200] = a / 2
+    return t, decel
+
+
 def test_square_pulse_closed_forms():
     # A constant deceleration a = 100 m/s^2 from t = 0 to 0.22 s, V0 = 20 m/s, sampled at 10 kHz.
     # v = V0 - a t reaches zero at T = V0 / a = 0.2 s; the displacement is then largest,
@@ -147,9 +155,7 @@ def test_square_pulse_closed_forms():
     # OLC = a t2 / (t2 - t1) = a (1 + 0.065 / 0.235) = a * 300 / 235; t2 = 0.166 s < T: still decelerating.
     # The sample on each step carries the mean of both sides, so the trapezoid rule integrates it exactly.
     a, v0 = 100.0, 20.0
-    t = np.arange(3001) * 1e-4
-    decel = np.where(np.arange(3001) < 2200, a, 0.0)
-    decel[2200] = a / 2
+    t, decel = _square_pulse(a)
     m = pulse_metrics(t, decel, v0, units="mps2")
     t1 = math.sqrt(2 * 0.065 / a)
     assert m.peak_g == pytest.approx(a / G, rel=1e-12) and m.peak_time_s == 0.0
@@ -173,9 +179,7 @@ def test_springback_of_the_square_pulse_by_hand():
     # over the half-step). Against a residual crush R = 1.5 m: C - S = 0.0202 m before separation,
     # S - R = 0.4798 m after, S / R = 1.9798 / 1.5.
     a, v0 = 100.0, 20.0
-    t = np.arange(3001) * 1e-4
-    decel = np.where(np.arange(3001) < 2200, a, 0.0)
-    decel[2200] = a / 2
+    t, decel = _square_pulse(a)
     m = pulse_metrics(t, decel, v0, units="mps2")
     sb = springback(m, 1.5)
     assert sb.dynamic_crush_m == pytest.approx(2.0, abs=1e-9) and sb.separation_crush_m == pytest.approx(1.9798, abs=1e-6)

@@ -73,8 +73,9 @@ CHANNELS = {"body": ("LEFT REAR SEAT CROSSMEMBER X", "RIGHT REAR SEAT CROSSMEMBE
 # set (`permanent_set`, one elastic slope under p <= 0.2) cannot spring back what a real front end
 # does, so a term would trade the rebound for it. The engine's weight, half the body's, was chosen
 # among three, each fitted to test 10146 (seed 0, on an AMD EPYC, under the bounds before the one
-# behind the engine; the targets of issue 20 are not held out, and a search's path depends on the CPU): at 0.25 the engine pulse rated 0.606 (under the
-# pulse-only fit's 0.62) and the predictions' restitution rose 0.044 over 31-37 km/h (0.02 allowed);
+# behind the engine; the targets of issue 20 are not held out, and a search's path depends on the
+# CPU): at 0.25 the engine pulse rated 0.606 (under the pulse-only fit's 0.62) and the predictions'
+# restitution rose 0.044 over 31-37 km/h (0.02 allowed);
 # at 0.5 body 0.806, engine 0.697, rebound 3.01 m/s against 2.61 (0.40 of the 0.5 allowed) and a rise
 # of 0.010; at 0.75 body 0.811, engine 0.744, rebound 2.69, but a rise of 0.022. 0.5 is the one of the
 # three that meets every target but the residual crush; the rise does not move steadily with the
@@ -424,9 +425,9 @@ def topology_table(fits):
         c = found.comparison
         body = c.metrics["body"]
         terms = c.terms if c.terms is not None else pd.DataFrame()
-        has_residual = "residual_crush" in terms.index
-        residual = terms.loc["residual_crush", "measured"] if has_residual else np.nan
-        permanent = terms.loc["residual_crush", "simulated"] if has_residual else np.nan  # the permanent set
+        # beside the measured residual crush, the model's permanent set (None: no set yet at the run's end)
+        residual, permanent = (terms.loc["residual_crush", ["measured", "simulated"]] if "residual_crush" in terms.index
+                               else (np.nan, np.nan))
         targets = c.targets()
         dof = sum(not m.at_barrier for m in found.design.masses)
         rows[label] = {
@@ -439,7 +440,8 @@ def topology_table(fits):
             "dynamic_crush_m": body["simulated"].dynamic_crush_m,
             "dynamic_crush_m_measured": body["measured"].dynamic_crush_m,
             "rebound_mps": body["simulated"].rebound_mps, "rebound_mps_measured": body["measured"].rebound_mps,
-            "residual_crush_m": np.nan if permanent is None else permanent, "residual_crush_m_measured": residual,
+            "residual_crush_m": np.nan if permanent is None else float(permanent),
+            "residual_crush_m_measured": float(residual),
             "targets_met": f"{sum(t['met'] for t in targets)} of {len(targets)}",
         }
     return pd.DataFrame.from_dict(rows, orient="index")
@@ -1322,6 +1324,12 @@ def room_left(summary):
     return found
 
 
+def flat_peak(predictions):
+    """Whether predicted peaks (``peak_g`` of `lms.crashtests.predict.predict`) lie within `FLAT_PEAK`
+    of each other over their speeds."""
+    return bool(predictions["peak_g"].max() <= (1 + FLAT_PEAK) * predictions["peak_g"].min())
+
+
 def rigid_links(members):
     """The mounts of a fitted car that hardly move: ``{member: (largest deflection [m], stiffness
     [N/m], largest force [N])}`` of the two-way members that absorb under `RIGID_ENERGY_FRACTION`
@@ -1463,7 +1471,7 @@ def limitations(summary):
                       f"speeds)." if "body_restitution" in steps else "vibration."))
         checked = summary.get("search", {}).get("speed_range_kmh")
         peaks = table["peak_g"]
-        if checked and peaks.max() <= (1 + FLAT_PEAK) * peaks.min():
+        if checked and flat_peak(table):
             out.append(f"The predicted peak hardly moves with speed ({peaks.min():.1f}–{peaks.max():.1f} g) by "
                        f"construction: the speed-range check holds every crush member past its peak force at "
                        f"{checked[0]:g} km/h, so the peak is the sum of the plateau forces on the body over its mass; "
