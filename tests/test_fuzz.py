@@ -14,7 +14,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from hypothesis import HealthCheck, assume, event, given, settings
+from hypothesis import HealthCheck, assume, event, example, given, settings
 from hypothesis import strategies as st
 
 import numpy as np
@@ -84,6 +84,8 @@ def corrupt(folder, change):
         rows = None  # already not text: only byte-level changes apply
     if kind in ("cell", "extra_column", "drop_column", "double_column", "drop_row") and rows:
         width = len(rows[0])
+        if width == 0 and kind in ("drop_column", "double_column"):
+            return  # every column dropped already (a file of empty lines): no column left to change
         if kind == "cell":
             row, column, value = args
             row = row % len(rows)
@@ -118,6 +120,7 @@ def _strict(text):
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(changes=st.lists(corruption, max_size=3), chosen=options)
+@example(changes=[("drop_column", "impact.csv", 0)] * 2 + [("double_column", "impact.csv", 0)], chosen={})
 def test_bad_input_is_refused_cleanly_or_gives_a_valid_result(changes, chosen):
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
